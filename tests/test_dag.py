@@ -8,7 +8,8 @@ from snakemake_interface_common.exceptions import WorkflowError
 from dag import dry_run_jobs, rule_counts
 
 EEG_RULES = {"synthesize_eeg", "synthesize_eeg_dataset", "dataset_report", "preprocess_run",
-             "clean_subject", "validate_preprocessing", "preprocessing_table", "subject_report"}
+             "clean_subject", "validate_preprocessing", "preprocessing_table", "decoding_report",
+             "subject_report"}
 
 
 def _eeg_rules(counts):
@@ -20,12 +21,12 @@ def test_default_dag(tmp_path):
     assert _eeg_rules(counts) == {"synthesize_eeg": 3, "synthesize_eeg_dataset": 1,
                                   "dataset_report": 3, "preprocess_run": 6, "clean_subject": 3,
                                   "validate_preprocessing": 3, "preprocessing_table": 1,
-                                  "subject_report": 3}
+                                  "decoding_report": 3, "subject_report": 3}
     assert counts["all"] == 1
     assert counts["retarget"] > 0  # the motion stage is part of `all`
     # decoding: 3 subjects x 2 vocabularies x the configured decoders, one accuracy table
     assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
-    assert counts["decode"] == 3 * 2 * 7
+    assert counts["decode"] == 3 * 2 * 8
 
 
 def test_tiny_dag_and_override_on_top_of_preset(tmp_path):
@@ -48,6 +49,7 @@ def test_real_bids_dag_has_no_synthesis(tmp_path, eegbci_root):
     counts = rule_counts(jobs)
     assert "synthesize_eeg" not in counts and "validate_preprocessing" not in counts
     assert counts["dataset_report"] == 1 and counts["subject_report"] == 1
+    assert counts["decoding_report"] == 1
     runs = sorted(w["recording"] for name, w in jobs if name == "preprocess_run")
     assert runs == ["task-motorexecution_run-03", "task-motorexecution_run-07",
                     "task-motorimagery_run-04", "task-motorimagery_run-08"]

@@ -16,6 +16,7 @@ COMMAND_MODULES = (
     "e2h.eeg.commands",
     "e2h.eeg.preprocess_commands",
     "e2h.eeg.decode_commands",
+    "e2h.eeg.decoding_report",
     "e2h.motion.commands",
     "e2h.report",
 )

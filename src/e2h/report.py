@@ -43,11 +43,17 @@ class ReportFragment:
         self._files[name] = fig
         self.items.append({"kind": "image", "file": name, "title": title, "caption": caption})
 
+    def add_image_file(self, path: Path | str, stem: str, title: str, caption: str = "") -> None:
+        """Add a PNG another stage already wrote (its bytes are copied as they are)."""
+        name = self._name(stem, ".png")
+        self._files[name] = Path(path).read_bytes()
+        self.items.append({"kind": "image", "file": name, "title": title, "caption": caption})
+
     def add_table(self, table: pd.DataFrame, stem: str, title: str, caption: str = "",
-                  float_format: str = "{:.3f}") -> None:
+                  float_format: str = "{:.3f}", na_rep: str = "NaN") -> None:
         name = self._name(stem, ".html")
         html = table.to_html(index=False, float_format=float_format.format, border=0,
-                             classes="table table-sm")
+                             classes="table table-sm", na_rep=na_rep)
         if caption:
             html = f"<p>{caption}</p>\n{html}"
         self._files[name] = html
@@ -67,6 +73,8 @@ class ReportFragment:
             for name, content in self._files.items():
                 if isinstance(content, str):
                     (tmp / name).write_text(content)
+                elif isinstance(content, bytes):
+                    (tmp / name).write_bytes(content)
                 else:
                     content.savefig(tmp / name, dpi=90, bbox_inches="tight")
                     plt.close(content)

@@ -95,6 +95,10 @@ class WorkflowPaths:
     def decoder_dir(self, subject: str, vocab: str, decoder: str) -> Path:
         return self.eeg_dir(subject) / f"vocab-{vocab}" / decoder
 
+    def decoding_report(self, subject: str) -> Path:
+        """Report fragment of the decoder stage (accuracies, confusion, learning curves)."""
+        return self.eeg_dir(subject) / "report_decoding"
+
     @property
     def accuracy_table(self) -> Path:
         return self.results / "eeg" / "accuracy_table.tsv"

@@ -32,6 +32,54 @@ def test_conformer_output_and_reconstruction_shapes(n_times):
     assert model.random_mask(7).sum(dim=1).tolist() == [2] * 7  # round(0.25 * 6)
 
 
+def test_covariance_conformer_shapes_and_overfit():
+    torch.manual_seed(0)
+    a = torch.randn(16, 6, 8, 8)
+    cov = a @ a.transpose(-1, -2) / 8 + 0.1 * torch.eye(8)  # (trials, bands, ch, ch) SPD
+    y = torch.arange(16) % 4
+    model = BandConformer(8, 6, 4, d_model=32, n_heads=4, ffn_dim=64, n_blocks=1, dropout=0.0,
+                          tokenizer="covariance", n_filters=5, pooling="flatten")
+    assert model(cov).shape == (16, 4)
+    assert model.band_vectors(cov).shape == (16, 6, 5)
+    assert torch.isfinite(model.reconstruction_loss(cov, torch.Generator().manual_seed(0)))
+    optimiser = torch.optim.AdamW(model.parameters(), lr=3e-3)
+    for _ in range(150):
+        loss = torch.nn.functional.cross_entropy(model(cov), y)
+        optimiser.zero_grad()
+        loss.backward()
+        optimiser.step()
+    model.eval()
+    with torch.no_grad():
+        assert float(torch.nn.functional.cross_entropy(model(cov), y)) < 0.05
+
+
+def test_whitener_seeds_the_filters_with_the_task_direction():
+    from e2h.eeg.features import CovarianceWhitener
+
+    rng = np.random.default_rng(0)
+    n, mixing = 6, rng.standard_normal((6, 6))
+    rest = mixing @ mixing.T
+    source = rng.standard_normal(n)
+    task = rest + 2.0 * np.outer(source, source)  # the task adds one source over the baseline
+    stacked = np.broadcast_to(np.stack([task, rest])[None, :, None], (4, 2, 3, n, n))
+    whitener = CovarianceWhitener(shrinkage=0.0).fit(stacked)
+    white = whitener.transform(stacked)
+    assert np.linalg.eigvalsh(white[0, 0]).round(4).tolist().count(1.0) == n - 1
+    w = whitener.initial_filters(1)[0] @ whitener.inverse_sqrt_[0]  # back in channel space
+    cosine = abs(w @ np.linalg.solve(rest, source)) / (
+        np.linalg.norm(w) * np.linalg.norm(np.linalg.solve(rest, source)))
+    assert cosine > 0.999  # the matched filter rest⁻¹·source
+
+
+def test_packed_covariances_round_trip():
+    from e2h.eeg.features import pack_upper, unpack_upper
+
+    a = np.random.default_rng(0).standard_normal((3, 2, 5, 5)).astype(np.float32)
+    sym = a + np.swapaxes(a, -1, -2)
+    assert pack_upper(sym).shape == (3, 2, 15)
+    np.testing.assert_array_equal(unpack_upper(pack_upper(sym)), sym)
+
+
 def test_eegnet_output_shape():
     model = EEGNet(n_chans=8, n_times=100, n_outputs=3, sfreq=64.0)
     assert model(torch.randn(4, 8, 100)).shape == (4, 3)
@@ -108,14 +156,23 @@ def test_features_follow_the_contract(easy_features, easy_subject, tmp_path):
     assert len(set(fs.trial_id)) == n and set(fs.session) == {"01", "02"}
     assert list(fs.keywords) == cfg["vocabulary"]["words"]
     assert np.all(np.diff(fs.band_freqs) > 0) and fs.band_freqs[0] >= cfg["features"]["fmin"]
+    n_bands = cfg["features"]["n_bands"]
+    for cov in (fs.cov, fs.rest_cov):
+        assert cov.dtype == np.float32 and cov.shape == (n, n_bands, n_ch, n_ch)
+        np.testing.assert_allclose(cov, np.swapaxes(cov, -1, -2))
+        assert np.linalg.eigvalsh(cov[:3].astype(np.float64)).min() > -1e-3  # PSD
+    # The diagonal is the band power the wavelet features average: the same numbers.
+    power = np.log10(np.diagonal(fs.cov, axis1=-2, axis2=-1) + 1e-12)
+    np.testing.assert_allclose(np.swapaxes(power, 1, 2), fs.X, atol=1e-3)
     path = tmp_path / "features.npz"
     fs.save(path)
     keys = set(np.load(path).files)
     assert {"X", "y", "trial_id", "session", "keywords", "ch_names", "band_freqs",
-            "epochs"} <= keys
+            "epochs", "cov_triu", "rest_cov_triu"} <= keys
     again = FeatureSet.load(path)
     np.testing.assert_array_equal(again.X, fs.X)
     np.testing.assert_array_equal(again.y, fs.y)
+    np.testing.assert_array_equal(again.cov, fs.cov)
 
 
 def test_time_binned_features_have_a_time_axis(easy_subject):
@@ -129,24 +186,28 @@ def test_time_binned_features_have_a_time_axis(easy_subject):
     assert fs.epochs is None
 
 
+@pytest.mark.parametrize("decoder, scaler", [("conformer", "CovarianceWhitener"),
+                                             ("conformer_power", "ChannelBandStandardizer")])
 def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_subject,
-                                                         monkeypatch):
+                                                         monkeypatch, decoder, scaler):
     cfg = easy_subject["config"]
     fitted = []
-    original = T.ChannelBandStandardizer.fit
+    cls = getattr(T, scaler)
+    original = cls.fit
 
     def spy(self, X):
         fitted.append(X.copy())
         return original(self, X)
 
-    monkeypatch.setattr(T.ChannelBandStandardizer, "fit", spy)
+    monkeypatch.setattr(cls, "fit", spy)
     cfg = cfg | {"decoder": cfg["decoder"] | {"train": cfg["decoder"]["train"] | {"epochs": 1}}}
-    T.run_cross_validation(easy_features, "conformer", "24", cfg)
+    T.run_cross_validation(easy_features, decoder, "24", cfg)
     folds = make_folds(easy_features.y, easy_features.session, cfg["decoder"]["n_folds"],
                        cfg["decoder"]["split"], cfg["decoder"]["val_fraction"], cfg["seed"])
     assert len(fitted) == len(folds)
+    inputs = T.decoder_inputs(easy_features, decoder, cfg)
     for X, fold in zip(fitted, folds, strict=True):
-        np.testing.assert_array_equal(X, easy_features.X[fold.train])
+        np.testing.assert_array_equal(X, inputs[fold.train])
 
 
 def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeypatch):
@@ -154,9 +215,9 @@ def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeyp
     outputs = []
     original = T.build_neural
 
-    def spy(name, inputs, n_outputs, sfreq, config):
+    def spy(name, inputs, n_outputs, sfreq, config, scaler=None):
         outputs.append((n_outputs, len(inputs)))
-        return original(name, inputs, n_outputs, sfreq, config)
+        return original(name, inputs, n_outputs, sfreq, config, scaler)
 
     monkeypatch.setattr(T, "build_neural", spy)
     cfg = cfg | {"decoder": cfg["decoder"] | {"train": cfg["decoder"]["train"] | {"epochs": 1}}}
@@ -166,7 +227,7 @@ def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeyp
     assert set(predictions["true"]) == set(subset)
     n6 = int(np.isin(easy_features.keywords[easy_features.y], subset).sum())
     assert len(predictions) == n6 and {n for n, _ in outputs} == {6}
-    assert all(m == n6 for _, m in outputs)  # the model is built on the 6-word trials only
+    assert all(0 < m < n6 for _, m in outputs)  # built on a fold of the 6-word trials only
 
 
 def test_same_seed_same_predictions(easy_features, easy_subject):

@@ -20,9 +20,10 @@ preprocess:
     n_components: 30
     max_fit_s: 2400
 # Decoders: a few minutes for 3 subjects x 2 vocabularies x all decoders on 2 cores
-# (a 2-block d=64 Conformer, higher lr and short warm-up for the few hundred steps there are).
+# (8 band tokens, a 2-block d=64 Conformer, higher lr, small batches and a short warm-up for
+# the few hundred steps there are).
 features:
-  n_bands: 16
+  n_bands: 8
 decoder:
-  conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2}
-  train: {lr: 1.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 64, epochs: 60, patience: 10}
+  conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
+  train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}

@@ -94,14 +94,32 @@ def dataset_report_inputs(wildcards):
     return inputs
 
 
-def accuracy_table_inputs(wildcards):
-    predictions = [
-        PATHS.decoder_dir(s, v, d) / "predictions.tsv"
-        for s in SUBJECTS
+def subject_decoder_dirs(subject):
+    """Result folders of every vocabulary × configured decoder of one subject."""
+    return [
+        PATHS.decoder_dir(subject, v, d)
         for v in ("6", "24")
         for d in config["decoder"]["decoders"]
     ]
+
+
+def accuracy_table_inputs(wildcards):
+    predictions = [
+        folder / "predictions.tsv" for s in SUBJECTS for folder in subject_decoder_dirs(s)
+    ]
     inputs = {"predictions": predictions}
+    if PATHS.is_synthetic:
+        inputs["oracle"] = PATHS.synth_oracle_table
+    return inputs
+
+
+def decoding_report_inputs(wildcards):
+    """metrics.json and predictions.tsv of the subject's decoders (+ the oracle when synthetic)."""
+    folders = subject_decoder_dirs(wildcards.subject)
+    inputs = {
+        "metrics": [f / "metrics.json" for f in folders],
+        "predictions": [f / "predictions.tsv" for f in folders],
+    }
     if PATHS.is_synthetic:
         inputs["oracle"] = PATHS.synth_oracle_table
     return inputs
@@ -113,6 +131,7 @@ def report_fragments(wildcards):
                  PATHS.preprocess_outputs(wildcards.subject)["report"]]
     if PATHS.is_synthetic:
         fragments.append(PATHS.preprocess_validation_report(wildcards.subject))
+    fragments.append(PATHS.decoding_report(wildcards.subject))
     return fragments
 
 

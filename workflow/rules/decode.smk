@@ -1,5 +1,6 @@
 # Keyword decoding: cue-locked wavelet features per subject, cross-validated decoders per
-# subject × vocabulary (6 / 24 words) × decoder, and the paper-layout accuracy table.
+# subject × vocabulary (6 / 24 words) × decoder, the paper-layout accuracy table, and the
+# decoding section of each subject's report.
 
 
 rule eeg_features:
@@ -70,3 +71,26 @@ rule accuracy_table:
         "e2h accuracy-table --config-json {params.cfg} --predictions {input.predictions}"
         " {params.oracle} --out {output}"
         " > {log} 2>&1"
+
+
+rule decoding_report:
+    input:
+        unpack(decoding_report_inputs),
+    output:
+        directory(PATHS.decoding_report("{subject}")),
+    params:
+        cfg=stage_config(),
+        dirs=lambda w: subject_decoder_dirs(w.subject),
+        oracle=lambda w, input: f"--oracle {input.oracle}" if "oracle" in input.keys() else "",
+    log:
+        "logs/decoding_report/sub-{subject}.log",
+    benchmark:
+        "benchmarks/decoding_report/sub-{subject}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+    conda:
+        "../../envs/eeg.yaml"
+    shell:
+        "e2h decoding-report --config-json {params.cfg} --subject {wildcards.subject}"
+        " --decoder-dirs {params.dirs} {params.oracle} --out {output} > {log} 2>&1"

@@ -292,6 +292,14 @@ properties:
       decim: {description: "Decimation factor before the transform; null = the largest keeping the rate ≥ 2.5 × fmax.", type: [integer, "null"], minimum: 1, maximum: 64, default: null}
       reject_ptp_uv: {description: "Drop trials whose window exceeds this peak-to-peak amplitude on any channel, µV; null keeps every trial.", type: [number, "null"], exclusiveMinimum: 0, default: null}
       wavelet: {description: "Morlet implementation: fft (FFT filter bank, the faster by measurement) or pywt (PyWavelets cwt).", type: string, enum: [fft, pywt], default: fft}
+      covariance: {description: "Also store per-band wavelet covariances of the window (`cov`, trials × bands × channels × channels, packed upper triangles) for the Conformer's covariance tokeniser.", type: boolean, default: true}
+      baseline:
+        description: "Baseline window [start, end], s relative to the cue, whose band covariances (`rest_cov`) whiten the Conformer's input and seed its spatial filters (task vs rest); null = none (the training mean of the window whitens instead). Trials whose padded baseline leaves the recording are dropped."
+        type: [array, "null"]
+        items: {type: number, minimum: -30, maximum: 30}
+        minItems: 2
+        maxItems: 2
+        default: [-1.0, 0.0]
       save_epochs: {description: "Also store the decimated cue-locked window as `epochs` (trials, channels, times) for EEGNet and CSP baselines.", type: boolean, default: true}
   decoder:
     description: Keyword decoders (Conformer and baselines), splits and training budgets (e2h.eeg.train).
@@ -300,12 +308,12 @@ properties:
     additionalProperties: false
     properties:
       decoders:
-        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), eegnet, csp, fbcsp, wavelet_lda, chance."
+        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), conformer_power (the per-channel log-power tokeniser ablation), eegnet, csp, fbcsp, wavelet_lda, chance."
         type: array
-        items: {type: string, enum: [conformer, conformer_nossl, eegnet, csp, fbcsp, wavelet_lda, chance]}
+        items: {type: string, enum: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]}
         minItems: 1
         uniqueItems: true
-        default: [conformer, conformer_nossl, eegnet, csp, fbcsp, wavelet_lda, chance]
+        default: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]
       split: {description: "auto = leave-one-session-out with ≥ 2 sessions, else stratified k-fold by trial; session; trial.", type: string, enum: [auto, session, trial], default: auto}
       n_folds: {description: "Folds of the stratified k-fold by trial (capped at the smallest class count).", type: integer, minimum: 2, maximum: 50, default: 5}
       val_fraction: {description: "Share of each fold's training trials held out (stratified) for early stopping.", type: number, minimum: 0, maximum: 0.5, default: 0.15}
@@ -315,6 +323,14 @@ properties:
         default: {}
         additionalProperties: false
         properties:
+          tokenizer:
+            description: "covariance: the spatial encoder is n_filters spatial filters applied to each band's wavelet coefficients, token = their log power (from `cov`, whitened by the baseline); power: a convolution across channels of the per-channel log band power `X` (the paper's e ∈ R^{N×D}). conformer_power always uses power."
+            type: string
+            enum: [covariance, power]
+            default: covariance
+          n_filters: {description: "Spatial filters of the covariance tokeniser (shared across bands; seeded with the task-vs-baseline eigenvectors).", type: integer, minimum: 1, maximum: 512, default: 16}
+          whitening_shrinkage: {description: "Ridge added to the whitening covariance, as a share of its mean eigenvalue.", type: number, minimum: 0, maximum: 1, default: 0.001}
+          pooling: {description: "How band tokens reach the head: flatten (keeps which band is which) or mean.", type: string, enum: [flatten, mean], default: flatten}
           d_model: {description: "Token width (paper 512).", type: integer, minimum: 4, maximum: 4096, default: 512}
           n_heads: {description: "Attention heads (paper 8; must divide d_model).", type: integer, minimum: 1, maximum: 64, default: 8}
           ffn_dim: {description: "Feed-forward hidden width (paper 1024).", type: integer, minimum: 4, maximum: 16384, default: 1024}

@@ -1,19 +1,32 @@
 """The paper's EEG Conformer over wavelet band tokens, with masked-band reconstruction.
 
-Input: standardised wavelet features ``x`` (batch, n_chans, n_bands) or, with a pooled time axis,
-(batch, n_chans, n_bands, n_times). Tokenisation is over frequency bands: a spatial convolution
-whose kernel spans every channel (and, as input channels, every time bin) maps each band's
-channel vector to a ``d_model`` token, shared across bands; a learned positional embedding marks
-the band's place. Then ``n_blocks`` Conformer blocks (Gulati et al. 2020: ½ feed-forward, multi-
-head self-attention, convolution module = pointwise conv + GLU + depthwise conv over the band
-axis + BatchNorm + SiLU + pointwise conv, ½ feed-forward, final LayerNorm), mean pooling over
-tokens, and a linear classification head.
+Tokenisation is over frequency bands, by one of two spatial encoders (``tokenizer``):
+
+* ``"covariance"`` (default): input ``x`` (batch, n_bands, n_chans, n_chans), each band's
+  wavelet covariance, whitened by the baseline (:class:`CovarianceWhitener`). The spatial
+  encoder is ``n_filters`` spatial filters ``W`` (a convolution across channels, shared across
+  bands) applied to the band's complex wavelet coefficients; the power of filter f in band b
+  is ``w_fᵀ C_b w_f``, and its log (BatchNorm-ed) is linearly mapped to a ``d_model`` token.
+  Filtering *before* taking power is what lets the encoder find sources whose topography is
+  mixed with stronger background at every electrode: per-channel power cannot (see
+  ``"power"``). ``W`` starts from the task-vs-baseline eigenvectors when given (``init_filters``).
+* ``"power"`` (the paper's literal e ∈ R^{N×D}): standardised log band power (batch, n_chans,
+  n_bands[, n_times]); a convolution whose kernel spans every channel (and, as input channels,
+  every time bin) maps each band's channel vector to a token.
+
+A learned positional embedding marks the band's place. Then ``n_blocks`` Conformer blocks
+(Gulati et al. 2020: ½ feed-forward, multi-head self-attention, convolution module = pointwise
+conv + GLU + depthwise conv over the band axis + BatchNorm + SiLU + pointwise conv, ½ feed-
+forward, final LayerNorm), then the tokens are flattened (``pooling="flatten"``: the head knows
+which band is which) or averaged (``"mean"``), and a linear classification head.
 
 Self-supervised objective (masked-band reconstruction): a random ``mask_ratio`` share of band
 tokens per trial (at least one) is replaced by a learned mask token before the positional
-embedding; a linear head reconstructs each masked band's input vector (n_chans·n_times values)
-from the encoder output; the loss is the MSE over masked tokens only. The training loss is
-``alpha·CE(clean pass) + beta·MSE(masked pass)``; ``beta = 0`` skips the masked pass (ablation).
+embedding; a linear head reconstructs each masked band's tokeniser input (the channel vector ×
+time bins for ``power``; the normalised log filter powers, held fixed as targets, for
+``covariance``) from the encoder output; the loss is the MSE over masked tokens only. The
+training loss is ``alpha·CE(clean pass) + beta·MSE(masked pass)``; ``beta = 0`` skips the
+masked pass (ablation).
 Paper size: 2 blocks, d_model 512, 8 heads, feed-forward 1024.
 """
 
@@ -79,20 +92,38 @@ class BandConformer(nn.Module):
     """Band-token Conformer classifier; see the module docstring.
 
     forward(x) → logits (batch, n_outputs); ``encode(x, mask)`` → (tokens (batch, n_bands,
-    d_model), pooled (batch, d_model)); ``reconstruction_loss(x, generator)`` → masked-band MSE.
+    d_model), pooled (batch, d_model or n_bands·d_model)); ``reconstruction_loss(x, generator)``
+    → masked-band MSE.
     """
 
     def __init__(self, n_chans: int, n_bands: int, n_outputs: int, n_times: int | None = None,
                  d_model: int = 512, n_heads: int = 8, ffn_dim: int = 1024, n_blocks: int = 2,
-                 dropout: float = 0.1, conv_kernel: int = 7, mask_ratio: float = 0.25):
+                 dropout: float = 0.1, conv_kernel: int = 7, mask_ratio: float = 0.25,
+                 tokenizer: str = "power", n_filters: int = 16, pooling: str = "mean",
+                 init_filters: torch.Tensor | None = None):
         super().__init__()
+        if tokenizer not in ("power", "covariance"):
+            raise ValueError(f"tokenizer must be power or covariance, not {tokenizer!r}")
+        if pooling not in ("flatten", "mean"):
+            raise ValueError(f"pooling must be flatten or mean, not {pooling!r}")
         self.n_chans, self.n_bands, self.n_outputs = n_chans, n_bands, n_outputs
+        self.tokenizer, self.pooling = tokenizer, pooling
         self.n_times = n_times or 1
         self.has_time_axis = n_times is not None
         self.mask_ratio = mask_ratio
-        # Kernel over all channels at one band position: the channel vector (× time bins, as
-        # input channels) of each band becomes a token; weights shared across bands.
-        self.spatial = nn.Conv2d(self.n_times, d_model, kernel_size=(n_chans, 1))
+        if tokenizer == "covariance":
+            if init_filters is None:
+                init_filters = torch.randn(n_filters, n_chans) / n_chans ** 0.5
+            self.filters = nn.Parameter(torch.as_tensor(init_filters, dtype=torch.float32)
+                                        .reshape(-1, n_chans).clone())
+            self.power_norm = nn.BatchNorm1d(n_bands * self.filters.shape[0])
+            self.project = nn.Linear(self.filters.shape[0], d_model)
+            token_input = self.filters.shape[0]
+        else:
+            # Kernel over all channels at one band position: the channel vector (× time bins,
+            # as input channels) of each band becomes a token; weights shared across bands.
+            self.spatial = nn.Conv2d(self.n_times, d_model, kernel_size=(n_chans, 1))
+            token_input = n_chans * self.n_times
         self.token_act = nn.Sequential(nn.GELU(), nn.Dropout(dropout))
         self.position = nn.Parameter(torch.zeros(1, n_bands, d_model))
         nn.init.trunc_normal_(self.position, std=0.02)
@@ -101,8 +132,9 @@ class BandConformer(nn.Module):
         kernel = min(conv_kernel, 2 * (n_bands // 2) + 1)  # odd, no wider than the band axis
         self.blocks = nn.ModuleList(ConformerBlock(d_model, n_heads, ffn_dim, kernel, dropout)
                                     for _ in range(n_blocks))
-        self.head = nn.Sequential(nn.Dropout(dropout), nn.Linear(d_model, n_outputs))
-        self.reconstruct = nn.Linear(d_model, n_chans * self.n_times)
+        pooled = d_model * (n_bands if pooling == "flatten" else 1)
+        self.head = nn.Sequential(nn.Dropout(dropout), nn.Linear(pooled, n_outputs))
+        self.reconstruct = nn.Linear(d_model, token_input)
 
     def _as_image(self, x: torch.Tensor) -> torch.Tensor:
         """(B, C, D[, T]) → (B, T, C, D)."""
@@ -110,19 +142,33 @@ class BandConformer(nn.Module):
             return x.unsqueeze(1)
         return x.permute(0, 3, 1, 2)
 
+    def filter_log_power(self, cov: torch.Tensor) -> torch.Tensor:
+        """(B, D, C, C) band covariances → (B, D, F) normalised log power of the filters."""
+        power = torch.einsum("fc,bdce,fe->bdf", self.filters, cov, self.filters)
+        log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
+        return self.power_norm(log_power).reshape(len(cov), self.n_bands, -1)
+
     def band_vectors(self, x: torch.Tensor) -> torch.Tensor:
-        """(B, C, D[, T]) → (B, D, C·T): each band's input vector (reconstruction target)."""
+        """Each band's tokeniser input (B, D, ·): the reconstruction target."""
+        if self.tokenizer == "covariance":
+            return self.filter_log_power(x)
         image = self._as_image(x)  # (B, T, C, D)
         return image.permute(0, 3, 2, 1).reshape(x.shape[0], self.n_bands, -1)
 
+    def tokens(self, x: torch.Tensor) -> torch.Tensor:
+        if self.tokenizer == "covariance":
+            return self.token_act(self.project(self.filter_log_power(x)))
+        return self.token_act(self.spatial(self._as_image(x)).squeeze(2).transpose(1, 2))
+
     def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None):
-        tokens = self.token_act(self.spatial(self._as_image(x)).squeeze(2).transpose(1, 2))
+        tokens = self.tokens(x)
         if mask is not None:  # (B, D) bool: True = masked band
             tokens = torch.where(mask.unsqueeze(-1), self.mask_token.expand_as(tokens), tokens)
         tokens = tokens + self.position
         for block in self.blocks:
             tokens = block(tokens)
-        return tokens, tokens.mean(dim=1)
+        pooled = tokens.flatten(1) if self.pooling == "flatten" else tokens.mean(dim=1)
+        return tokens, pooled
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.head(self.encode(x)[1])
@@ -141,6 +187,6 @@ class BandConformer(nn.Module):
         """Masked-band reconstruction MSE (masked tokens only)."""
         mask = self.random_mask(x.shape[0], generator).to(x.device)
         tokens, _ = self.encode(x, mask)
-        predicted = self.reconstruct(tokens)  # (B, D, C·T)
-        target = self.band_vectors(x)
+        predicted = self.reconstruct(tokens)  # (B, D, ·)
+        target = self.band_vectors(x).detach()
         return ((predicted - target) ** 2).mean(dim=-1)[mask].mean()

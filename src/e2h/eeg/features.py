@@ -56,6 +56,9 @@ class FeatureSet:
     X: float32 (trials, channels, bands[, time_bins]) log10 band power (µV²).
     y: int64 (trials,) index into ``keywords``.
     epochs: float32 (trials, channels, times) decimated cue-locked window (µV), or None.
+    cov: float32 (trials, bands, channels, channels) wavelet cross-spectral covariance of the
+        window per band (µV², real part), or None; ``rest_cov`` the same for the baseline
+        window. On disk both are packed to their upper triangles (``*_triu``).
     """
 
     X: np.ndarray
@@ -67,6 +70,8 @@ class FeatureSet:
     band_freqs: np.ndarray
     epochs: np.ndarray | None = None
     epochs_sfreq: float = float("nan")
+    cov: np.ndarray | None = None
+    rest_cov: np.ndarray | None = None
 
     def save(self, path: Path | str) -> None:
         """Write the npz (``path`` should be a temporary path; see io_utils.atomic_path)."""
@@ -77,6 +82,9 @@ class FeatureSet:
                   "epochs_sfreq": np.float64(self.epochs_sfreq)}
         if self.epochs is not None:
             arrays["epochs"] = self.epochs.astype(np.float32)
+        for name in ("cov", "rest_cov"):
+            if getattr(self, name) is not None:
+                arrays[f"{name}_triu"] = pack_upper(getattr(self, name))
         with open(path, "wb") as handle:
             np.savez_compressed(handle, **arrays)
 
@@ -99,12 +107,39 @@ class FeatureSet:
                    band_freqs=data["band_freqs"] if "band_freqs" in data else np.array([]),
                    epochs=data["epochs"] if "epochs" in data else None,
                    epochs_sfreq=float(data["epochs_sfreq"]) if "epochs_sfreq" in data
-                   else float("nan"))
+                   else float("nan"),
+                   cov=unpack_upper(data["cov_triu"]) if "cov_triu" in data else None,
+                   rest_cov=unpack_upper(data["rest_cov_triu"]) if "rest_cov_triu" in data
+                   else None)
 
 
 def band_frequencies(fmin: float, fmax: float, n_bands: int) -> np.ndarray:
     """(n_bands,) log-spaced centre frequencies, Hz."""
     return np.geomspace(fmin, fmax, n_bands)
+
+
+def pack_upper(matrices: np.ndarray) -> np.ndarray:
+    """(..., n, n) symmetric → float32 (..., n(n+1)/2) upper triangle, row by row."""
+    rows, cols = np.triu_indices(matrices.shape[-1])
+    return matrices[..., rows, cols].astype(np.float32)
+
+
+def unpack_upper(packed: np.ndarray) -> np.ndarray:
+    """Inverse of :func:`pack_upper`: float32 (..., n, n)."""
+    n = int(round((math.sqrt(8 * packed.shape[-1] + 1) - 1) / 2))
+    rows, cols = np.triu_indices(n)
+    out = np.empty(packed.shape[:-1] + (n, n), dtype=np.float32)
+    out[..., rows, cols] = packed
+    out[..., cols, rows] = packed
+    return out
+
+
+def band_covariances(analytic: np.ndarray) -> np.ndarray:
+    """(trials, channels, bands, times) complex coefficients → float32 (trials, bands,
+    channels, channels): Re(z zᴴ)/n_times per band, the power of any spatial filter w being
+    ``wᵀ C w`` (what the Conformer's covariance tokeniser uses)."""
+    return (np.einsum("ncbt,ndbt->nbcd", analytic, analytic.conj()).real
+            / analytic.shape[-1]).astype(np.float32)
 
 
 def auto_decimation(sfreq: float, fmax: float, decim: int | None) -> int:
@@ -124,28 +159,34 @@ def wavelet_padding_s(features_config: Mapping[str, Any]) -> float:
     return 3.0 * float(features_config["n_cycles"]) / (2.0 * np.pi * float(features_config["fmin"]))
 
 
-def morlet_power_fft(x: np.ndarray, sfreq: float, freqs: np.ndarray,
-                     n_cycles: float) -> np.ndarray:
-    """Complex-Morlet power by an FFT filter bank.
+def morlet_analytic_fft(x: np.ndarray, sfreq: float, freqs: np.ndarray,
+                        n_cycles: float) -> np.ndarray:
+    """Complex-Morlet coefficients by an FFT filter bank.
 
-    x: (..., n_times) signal; returns float32 (..., n_freqs, n_times) power in x's units squared.
-    The Morlet wavelet at f has a Gaussian spectrum centred on f with sd ``f / n_cycles``; the
-    filter is analytic (positive frequencies only, gain 2 at f), so a sinusoid of amplitude A at f
-    gives power A² in the steady state. The signal is zero-padded by 3 wavelet sds of the lowest
-    frequency, so the convolution is linear (no wrap-around), as PyWavelets' is.
+    x: (..., n_times) signal; returns complex64 (..., n_freqs, n_times) in x's units. The Morlet
+    wavelet at f has a Gaussian spectrum centred on f with sd ``f / n_cycles``; the filter is
+    analytic (positive frequencies only, gain 2 at f), so a sinusoid of amplitude A at f gives
+    |coefficient|² = A² in the steady state. The signal is zero-padded by 3 wavelet sds of the
+    lowest frequency, so the convolution is linear (no wrap-around), as PyWavelets' is.
     """
     n = x.shape[-1]
     sigma_t_max = n_cycles / (2.0 * np.pi * float(np.min(freqs)))
     n_fft = sfft.next_fast_len(n + int(np.ceil(3 * sigma_t_max * sfreq)), real=False)
     spectrum = sfft.fft(x.astype(np.float32), n=n_fft, axis=-1)  # single precision: 2× faster
     fft_freqs = sfft.fftfreq(n_fft, 1.0 / sfreq)
-    out = np.empty(x.shape[:-1] + (len(freqs), n), dtype=np.float32)
+    out = np.empty(x.shape[:-1] + (len(freqs), n), dtype=np.complex64)
     for index, f in enumerate(freqs):
         sigma_f = f / n_cycles
         gain = 2.0 * np.exp(-0.5 * ((fft_freqs - f) / sigma_f) ** 2) * (fft_freqs > 0)
-        analytic = sfft.ifft(spectrum * gain.astype(np.float32), axis=-1)[..., :n]
-        out[..., index, :] = analytic.real ** 2 + analytic.imag ** 2
+        out[..., index, :] = sfft.ifft(spectrum * gain.astype(np.float32), axis=-1)[..., :n]
     return out
+
+
+def morlet_power_fft(x: np.ndarray, sfreq: float, freqs: np.ndarray,
+                     n_cycles: float) -> np.ndarray:
+    """Complex-Morlet power |:func:`morlet_analytic_fft`|², float32 (..., n_freqs, n_times)."""
+    analytic = morlet_analytic_fft(x, sfreq, freqs, n_cycles)
+    return analytic.real ** 2 + analytic.imag ** 2
 
 
 def morlet_power_pywt(x: np.ndarray, sfreq: float, freqs: np.ndarray,
@@ -204,6 +245,20 @@ def wavelet_features(segments_uv: np.ndarray, sfreq: float, freqs: np.ndarray, n
     return np.concatenate(out) if out else np.empty((0,), np.float32)
 
 
+def wavelet_covariances(segments_uv: np.ndarray, sfreq: float, freqs: np.ndarray,
+                        n_cycles: float, pad_samples: int, chunk: int = 64) -> np.ndarray:
+    """Per-band covariance of padded segments (FFT Morlet bank; the margin is dropped first).
+
+    segments_uv: (trials, channels, pad + window + pad) µV. Returns float32 (trials, bands,
+    channels, channels), µV².
+    """
+    out = []
+    for start in range(0, len(segments_uv), chunk):
+        analytic = morlet_analytic_fft(segments_uv[start:start + chunk], sfreq, freqs, n_cycles)
+        out.append(band_covariances(analytic[..., pad_samples:analytic.shape[-1] - pad_samples]))
+    return np.concatenate(out)
+
+
 def read_clean_events(path: Path | str) -> pd.DataFrame:
     """The preprocessing stage's events table, checked for the columns features need."""
     path = Path(path)
@@ -220,14 +275,39 @@ def read_clean_events(path: Path | str) -> pd.DataFrame:
     return events
 
 
+@dataclass(frozen=True)
+class _WindowGrid:
+    """A window and its wavelet margin as whole decimated samples (both survive decimation)."""
+
+    sfreq: float
+    decim: int
+    pad_dec: int
+
+    @property
+    def pad_raw(self) -> int:
+        return self.pad_dec * self.decim
+
+    def cut(self, data_uv: np.ndarray, onsets: np.ndarray, tmin: float,
+            tmax: float) -> tuple[np.ndarray, np.ndarray]:
+        """Padded segments (trials, channels, samples) at the raw rate and the inside mask."""
+        n_window = int(round((tmax - tmin) * self.sfreq / self.decim)) * self.decim
+        start_s = tmin - self.pad_raw / self.sfreq
+        return cue_locked_segments(data_uv, self.sfreq, onsets, start_s,
+                                   start_s + (n_window + 2 * self.pad_raw) / self.sfreq)
+
+    def decimate(self, segments: np.ndarray) -> np.ndarray:
+        # resample_poly low-passes before decimating; its edge transient falls in the margin.
+        return resample_poly(segments, 1, self.decim, axis=-1) if self.decim > 1 else segments
+
+
 def build_features(raw, events: pd.DataFrame, features_config: Mapping[str, Any],
                    keywords: Sequence[str], source: Path | str = "<events>") -> FeatureSet:
-    """Epochs + wavelet features of one subject.
+    """Epochs, wavelet features and (optionally) band covariances of one subject.
 
     raw: mne Raw (cleaned, all runs concatenated); events: onset (s from the raw's first sample),
     keyword, session, trial_id. Trials whose keyword is not in ``keywords`` are an error; trials
-    whose padded window leaves the recording, or whose window exceeds ``reject_ptp_uv``
-    peak-to-peak on any channel, are dropped (and logged).
+    whose padded window (or baseline window) leaves the recording, or whose window exceeds
+    ``reject_ptp_uv`` peak-to-peak on any channel, are dropped (and logged).
     """
     cfg = features_config
     keywords = list(keywords)
@@ -238,49 +318,61 @@ def build_features(raw, events: pd.DataFrame, features_config: Mapping[str, Any]
     sfreq = float(picks.info["sfreq"])
     fmax = min(float(cfg["fmax"]), 0.45 * sfreq)
     freqs = band_frequencies(float(cfg["fmin"]), fmax, int(cfg["n_bands"]))
-    tmin, tmax, pad = float(cfg["tmin"]), float(cfg["tmax"]), wavelet_padding_s(cfg)
+    decim = auto_decimation(sfreq, fmax, cfg.get("decim"))
+    grid = _WindowGrid(sfreq, decim, int(math.ceil(wavelet_padding_s(cfg) * sfreq / decim)))
     data_uv = picks.get_data() * V_TO_UV
     onsets = events["onset"].to_numpy(float)
-    decim = auto_decimation(sfreq, fmax, cfg.get("decim"))
-    # Margin and window as whole decimated samples, so both survive decimation exactly.
-    pad_dec = int(math.ceil(pad * sfreq / decim))
-    n_window_dec = int(round((tmax - tmin) * sfreq / decim))
-    pad_raw, n_window = pad_dec * decim, n_window_dec * decim
-    start_s = tmin - pad_raw / sfreq
-    segments, inside = cue_locked_segments(data_uv, sfreq, onsets, start_s,
-                                           start_s + (n_window + 2 * pad_raw) / sfreq)
+    segments, inside = grid.cut(data_uv, onsets, float(cfg["tmin"]), float(cfg["tmax"]))
+    baseline = cfg.get("baseline") if cfg.get("covariance", True) else None
+    if baseline is not None:
+        rest_segments, rest_inside = grid.cut(data_uv, onsets, *map(float, baseline))
+        inside_both = inside & rest_inside
+        segments = segments[inside_both[inside]]
+        rest_segments = rest_segments[inside_both[rest_inside]]
+        inside = inside_both
     if (~inside).any():
         log.warning("%s: %d trials dropped: padded window outside the recording",
                     source, int((~inside).sum()))
     kept = events[inside].reset_index(drop=True)
     if cfg.get("reject_ptp_uv") is not None:
-        window = segments[..., pad_raw:pad_raw + n_window]
+        window = segments[..., grid.pad_raw:segments.shape[-1] - grid.pad_raw]
         ptp = window.max(axis=-1) - window.min(axis=-1)
         good = (ptp <= float(cfg["reject_ptp_uv"])).all(axis=1)
         log.info("%s: peak-to-peak rejection at %.0f µV dropped %d of %d trials", source,
                  cfg["reject_ptp_uv"], int((~good).sum()), len(good))
         segments, kept = segments[good], kept[good].reset_index(drop=True)
+        if baseline is not None:
+            rest_segments = rest_segments[good]
     if len(kept) == 0:
         raise E2HInputError(source, "onset", "no trial left after windowing/rejection")
 
-    if decim > 1:
-        # resample_poly low-passes before decimating; its edge transient falls in the margin.
-        segments = resample_poly(segments, 1, decim, axis=-1)
+    segments = grid.decimate(segments)
     new_sfreq = sfreq / decim
+    n_cycles = float(cfg["n_cycles"])
     started = time.perf_counter()
-    X = wavelet_features(segments, new_sfreq, freqs, float(cfg["n_cycles"]), pad_dec,
+    X = wavelet_features(segments, new_sfreq, freqs, n_cycles, grid.pad_dec,
                          cfg.get("n_time_bins"), method=cfg.get("wavelet", "fft"))
     log.info("%s: wavelet features %s in %.2f s (decim %d → %.1f Hz, %s)", source, X.shape,
              time.perf_counter() - started, decim, new_sfreq, cfg.get("wavelet", "fft"))
+    cov = rest_cov = None
+    if cfg.get("covariance", True):
+        started = time.perf_counter()
+        cov = wavelet_covariances(segments, new_sfreq, freqs, n_cycles, grid.pad_dec)
+        if baseline is not None:
+            rest_cov = wavelet_covariances(grid.decimate(rest_segments), new_sfreq, freqs,
+                                           n_cycles, grid.pad_dec)
+        log.info("%s: band covariances %s (baseline %s) in %.2f s", source, cov.shape,
+                 baseline, time.perf_counter() - started)
     epochs = None
     if cfg.get("save_epochs", True):
-        epochs = segments[..., pad_dec:segments.shape[-1] - pad_dec].astype(np.float32)
+        epochs = segments[..., grid.pad_dec:segments.shape[-1] - grid.pad_dec].astype(np.float32)
     index = {k: i for i, k in enumerate(keywords)}
     return FeatureSet(X=X, y=kept["keyword"].map(index).to_numpy(np.int64),
                       trial_id=kept["trial_id"].astype(str).to_numpy(),
                       session=kept["session"].astype(str).to_numpy(),
                       keywords=np.array(keywords), ch_names=np.array(picks.ch_names),
-                      band_freqs=freqs, epochs=epochs, epochs_sfreq=new_sfreq)
+                      band_freqs=freqs, epochs=epochs, epochs_sfreq=new_sfreq, cov=cov,
+                      rest_cov=rest_cov)
 
 
 class ChannelBandStandardizer:
@@ -302,6 +394,53 @@ class ChannelBandStandardizer:
 
     def transform(self, X: np.ndarray) -> np.ndarray:
         return ((X - self.mean_) / self.scale_).astype(np.float32)
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"input_mean": self.mean_.astype(np.float32),
+                "input_scale": self.scale_.astype(np.float32)}
+
+
+def _symmetric_power(matrices: np.ndarray, power: float) -> np.ndarray:
+    values, vectors = np.linalg.eigh(matrices)
+    return (vectors * values[..., None, :] ** power) @ np.swapaxes(vectors, -1, -2)
+
+
+class CovarianceWhitener:
+    """Whitens band covariances by a reference fitted on training trials only.
+
+    Input (trials, 2, bands, channels, channels): the window's ``cov`` and the baseline's
+    ``rest_cov`` stacked on axis 1, or (trials, 1, ...) without a baseline. The reference of
+    band b is the training mean of the baseline (else of the window), plus ``shrinkage`` × its
+    mean eigenvalue on the diagonal (average reference and interpolation leave it rank-
+    deficient); ``transform`` returns ``R_b^{-1/2} C_b R_b^{-1/2}`` (trials, bands, ch, ch), in
+    which activity the task adds over the baseline has eigenvalues above 1.
+    """
+
+    def __init__(self, shrinkage: float = 1e-3):
+        self.shrinkage = shrinkage
+
+    def fit(self, stacked: np.ndarray) -> CovarianceWhitener:
+        reference = stacked[:, -1].astype(np.float64).mean(axis=0)  # (bands, ch, ch)
+        n = reference.shape[-1]
+        ridge = self.shrinkage * np.trace(reference, axis1=-2, axis2=-1) / n
+        reference = reference + ridge[:, None, None] * np.eye(n)
+        self.inverse_sqrt_ = _symmetric_power(reference, -0.5).astype(np.float32)
+        self.task_mean_ = self.transform(stacked).astype(np.float64).mean(axis=0)
+        return self
+
+    def transform(self, stacked: np.ndarray) -> np.ndarray:
+        W = self.inverse_sqrt_[None]
+        return (W @ stacked[:, 0].astype(np.float32) @ W).astype(np.float32)
+
+    def initial_filters(self, n_filters: int) -> np.ndarray:
+        """(n_filters, channels): the leading eigenvectors of the training trials' whitened
+        window covariance averaged over bands (most task power relative to the baseline)."""
+        values, vectors = np.linalg.eigh(self.task_mean_.mean(axis=0))
+        order = np.argsort(values)[::-1][:n_filters]
+        return np.ascontiguousarray(vectors[:, order].T).astype(np.float32)
+
+    def state(self) -> dict[str, np.ndarray]:
+        return {"input_whitening": self.inverse_sqrt_}
 
 
 def measure_wavelet_methods(segments_uv: np.ndarray, sfreq: float, freqs: np.ndarray,

@@ -4,14 +4,18 @@ from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import numpy as np
 import pandas as pd
 
 from e2h.synth.oracle import top_k_accuracy
 
+if TYPE_CHECKING:
+    from matplotlib.figure import Figure
+
 __all__ = ["top_k_accuracy", "probability_matrix", "summarize", "confusion_table",
-           "plot_confusion", "plot_learning_curves", "accuracy_table"]
+           "confusion_figure", "plot_confusion", "plot_learning_curves", "accuracy_table"]
 
 PROBA_PREFIX = "p_"
 
@@ -43,7 +47,8 @@ def confusion_table(predictions: pd.DataFrame) -> pd.DataFrame:
     return table
 
 
-def plot_confusion(table: pd.DataFrame, path: Path | str, title: str = "") -> None:
+def confusion_figure(table: pd.DataFrame, title: str = "") -> Figure:
+    """A matplotlib Figure of ``table`` (counts from :func:`confusion_table`) as row shares."""
     import matplotlib.pyplot as plt
 
     rates = table.to_numpy(float) / np.maximum(table.to_numpy().sum(axis=1, keepdims=True), 1)
@@ -57,6 +62,14 @@ def plot_confusion(table: pd.DataFrame, path: Path | str, title: str = "") -> No
     ax.set_title(title, fontsize=9)
     fig.colorbar(image, ax=ax, fraction=0.046, label="share of true class")
     fig.tight_layout()
+    return fig
+
+
+def plot_confusion(table: pd.DataFrame, path: Path | str, title: str = "") -> None:
+    """Write :func:`confusion_figure` of ``table`` to ``path`` as PNG."""
+    import matplotlib.pyplot as plt
+
+    fig = confusion_figure(table, title)
     fig.savefig(path, dpi=100, format="png")
     plt.close(fig)
 

@@ -30,14 +30,15 @@ from torch import nn
 
 from e2h.eeg.baselines import ChancePrior, EEGNet, fbcsp_lda, wavelet_lda
 from e2h.eeg.conformer import BandConformer
-from e2h.eeg.features import ChannelBandStandardizer, FeatureSet
+from e2h.eeg.features import ChannelBandStandardizer, CovarianceWhitener, FeatureSet
 from e2h.eeg.metrics import PROBA_PREFIX
 from e2h.eeg.splits import Fold, make_folds, split_kind
 
 log = logging.getLogger(__name__)
 
-DECODERS = ("conformer", "conformer_nossl", "eegnet", "csp", "fbcsp", "wavelet_lda", "chance")
-NEURAL = ("conformer", "conformer_nossl", "eegnet")
+DECODERS = ("conformer", "conformer_nossl", "conformer_power", "eegnet", "csp", "fbcsp",
+            "wavelet_lda", "chance")
+NEURAL = ("conformer", "conformer_nossl", "conformer_power", "eegnet")
 USES_EPOCHS = ("eegnet", "csp", "fbcsp")
 
 
@@ -85,26 +86,52 @@ def _lr_lambda(warmup: int, total: int, lr: float, final_lr: float):
     return factor
 
 
+def tokenizer_of(name: str, config: Mapping[str, Any]) -> str | None:
+    """The Conformer tokeniser a decoder uses (None for non-Conformers)."""
+    if name == "conformer_power":
+        return "power"
+    if name in ("conformer", "conformer_nossl"):
+        return config["decoder"]["conformer"].get("tokenizer", "covariance")
+    return None
+
+
+def input_scaler(name: str, config: Mapping[str, Any]):
+    """The per-fold input normaliser of a neural decoder (fitted on training trials only)."""
+    if tokenizer_of(name, config) == "covariance":
+        return CovarianceWhitener(config["decoder"]["conformer"].get("whitening_shrinkage", 1e-3))
+    return ChannelBandStandardizer(kept_axes=1 if name == "eegnet" else 2)
+
+
 def build_neural(name: str, inputs: np.ndarray, n_outputs: int, sfreq: float,
-                 config: Mapping[str, Any]) -> nn.Module:
-    """The untrained module for ``name`` given input arrays of shape (trials, ...)."""
+                 config: Mapping[str, Any], scaler=None) -> nn.Module:
+    """The untrained module for ``name`` given the scaled input arrays (trials, ...); a fitted
+    :class:`CovarianceWhitener` seeds the covariance tokeniser's spatial filters."""
     cfg = config["decoder"]
     if name == "eegnet":
         e = cfg["eegnet"]
         return EEGNet(inputs.shape[1], inputs.shape[2], n_outputs, sfreq, f1=e["f1"],
                       depth=e["depth"], f2=e["f2"], dropout=e["dropout"])
     c = cfg["conformer"]
+    common = dict(d_model=c["d_model"], n_heads=c["n_heads"], ffn_dim=c["ffn_dim"],
+                  n_blocks=c["n_blocks"], dropout=c["dropout"], conv_kernel=c["conv_kernel"],
+                  mask_ratio=c["mask_ratio"], pooling=c.get("pooling", "flatten"))
+    if tokenizer_of(name, config) == "covariance":
+        n_filters = min(int(c.get("n_filters", 16)), inputs.shape[-1])
+        init = None
+        if isinstance(scaler, CovarianceWhitener):
+            init = torch.from_numpy(scaler.initial_filters(n_filters))
+        return BandConformer(inputs.shape[-1], inputs.shape[1], n_outputs,
+                             tokenizer="covariance", n_filters=n_filters, init_filters=init,
+                             **common)
     return BandConformer(inputs.shape[1], inputs.shape[2], n_outputs,
                          n_times=inputs.shape[3] if inputs.ndim == 4 else None,
-                         d_model=c["d_model"], n_heads=c["n_heads"], ffn_dim=c["ffn_dim"],
-                         n_blocks=c["n_blocks"], dropout=c["dropout"],
-                         conv_kernel=c["conv_kernel"], mask_ratio=c["mask_ratio"])
+                         tokenizer="power", **common)
 
 
 def loss_weights(name: str, config: Mapping[str, Any]) -> tuple[float, float]:
     """(alpha, beta): conformer_nossl is the ablation with beta = 0; EEGNet is CE only."""
     c = config["decoder"]["conformer"]
-    if name == "conformer":
+    if name in ("conformer", "conformer_power"):
         return float(c["alpha"]), float(c["beta"])
     return (float(c["alpha"]) if name == "conformer_nossl" else 1.0), 0.0
 
@@ -207,11 +234,18 @@ def build_sklearn(name: str, n_classes: int, sfreq: float, config: Mapping[str, 
     raise ValueError(f"unknown decoder {name!r}; choose from {DECODERS}")
 
 
-def decoder_inputs(features: FeatureSet, name: str) -> np.ndarray:
+def decoder_inputs(features: FeatureSet, name: str, config: Mapping[str, Any]) -> np.ndarray:
+    """The array a decoder reads, trials first: epochs, band features, or band covariances
+    with the baseline's stacked on axis 1 (trials, 1 or 2, bands, ch, ch)."""
     if name in USES_EPOCHS:
         if features.epochs is None:
             raise ValueError(f"decoder {name} needs the epochs array (features.save_epochs)")
         return features.epochs
+    if tokenizer_of(name, config) == "covariance":
+        if features.cov is None:
+            raise ValueError(f"decoder {name} needs band covariances (features.covariance)")
+        parts = [features.cov] + ([features.rest_cov] if features.rest_cov is not None else [])
+        return np.stack(parts, axis=1)
     return features.X
 
 
@@ -219,14 +253,14 @@ def _fit_predict(name: str, inputs: np.ndarray, y: np.ndarray, fold: Fold, n_cla
                  sfreq: float, config: Mapping[str, Any], seed: int):
     """Fit on the fold's training part; return (test probabilities, history, best epoch)."""
     if name in NEURAL:
-        scaler = ChannelBandStandardizer(kept_axes=1 if name == "eegnet" else 2)
-        scaler.fit(inputs[fold.train])
+        scaler = input_scaler(name, config).fit(inputs[fold.train])
+        train_x = scaler.transform(inputs[fold.train])
         torch.manual_seed(seed)  # the initial weights come from the fold's seed too
-        model = build_neural(name, inputs, n_classes, sfreq, config)
+        model = build_neural(name, train_x, n_classes, sfreq, config, scaler)
         alpha, beta = loss_weights(name, config)
         model, history, best_epoch = train_neural(
-            model, scaler.transform(inputs[fold.train]), y[fold.train],
-            scaler.transform(inputs[fold.val]), y[fold.val], config, seed, alpha, beta)
+            model, train_x, y[fold.train], scaler.transform(inputs[fold.val]), y[fold.val],
+            config, seed, alpha, beta)
         return predict_proba(model, scaler.transform(inputs[fold.test])), history, best_epoch
     train = np.concatenate([fold.train, fold.val])
     model = build_sklearn(name, n_classes, sfreq, config, seed).fit(inputs[train], y[train])
@@ -246,7 +280,7 @@ def _vocab_arrays(features: FeatureSet, decoder: str, vocab: str, config: Mappin
     remap = {k: i for i, k in enumerate(keywords)}
     names = np.array([str(k) for k in features.keywords])[features.y[keep]]
     y = np.array([remap[n] for n in names], dtype=np.int64)
-    return keep, keywords, y, decoder_inputs(features, decoder)[keep]
+    return keep, keywords, y, decoder_inputs(features, decoder, config)[keep]
 
 
 def run_cross_validation(features: FeatureSet | Path | str, decoder: str, vocab: str,
@@ -303,15 +337,16 @@ def fit_final(features: FeatureSet | Path | str, decoder: str, vocab: str,
     keep, keywords, y, inputs = _vocab_arrays(features, decoder, vocab, config)
     seed = int(config["seed"])
     if decoder in NEURAL:
-        scaler = ChannelBandStandardizer(kept_axes=1 if decoder == "eegnet" else 2).fit(inputs)
+        scaler = input_scaler(decoder, config).fit(inputs)
+        train_x = scaler.transform(inputs)
         torch.manual_seed(seed)
-        model = build_neural(decoder, inputs, len(keywords), features.epochs_sfreq, config)
+        model = build_neural(decoder, train_x, len(keywords), features.epochs_sfreq, config,
+                             scaler)
         alpha, beta = loss_weights(decoder, config)
-        model, _, _ = train_neural(model, scaler.transform(inputs), y, None, None, config, seed,
-                                   alpha, beta, epochs=epochs)
+        model, _, _ = train_neural(model, train_x, y, None, None, config, seed, alpha, beta,
+                                   epochs=epochs)
         state = {k: v.detach().cpu() for k, v in model.state_dict().items()}
-        state["input_mean"] = torch.from_numpy(scaler.mean_.astype(np.float32))
-        state["input_scale"] = torch.from_numpy(scaler.scale_.astype(np.float32))
+        state |= {k: torch.from_numpy(v) for k, v in scaler.state().items()}
         return state
     model = build_sklearn(decoder, len(keywords), features.epochs_sfreq, config, seed)
     model.fit(inputs, y)
