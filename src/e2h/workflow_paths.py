@@ -103,6 +103,11 @@ class WorkflowPaths:
     def accuracy_table(self) -> Path:
         return self.results / "eeg" / "accuracy_table.tsv"
 
+    @property
+    def pooled_confusion_dir(self) -> Path:
+        """Confusion matrices pooled over subjects, per vocabulary × decoder."""
+        return self.results / "eeg" / "confusion_pooled"
+
     def subject_report(self, subject: str) -> Path:
         return self.results / "reports" / f"sub-{subject}.html"
 

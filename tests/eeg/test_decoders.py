@@ -53,6 +53,24 @@ def test_covariance_conformer_shapes_and_overfit():
         assert float(torch.nn.functional.cross_entropy(model(cov), y)) < 0.05
 
 
+def test_inference_from_coefficients_equals_the_covariance_path():
+    from e2h.eeg.features import CovarianceWhitener, band_covariances
+
+    rng = np.random.default_rng(0)
+    analytic = (rng.standard_normal((3, 6, 4, 50)) + 1j * rng.standard_normal((3, 6, 4, 50)))
+    rest = band_covariances(rng.standard_normal((3, 6, 4, 50)) + 0j)
+    cov = band_covariances(analytic.astype(np.complex64))
+    whitener = CovarianceWhitener().fit(np.stack([cov, rest], axis=1))
+    model = BandConformer(6, 4, 3, d_model=16, n_heads=2, ffn_dim=32, n_blocks=1,
+                          tokenizer="covariance", n_filters=3, pooling="flatten").eval()
+    with torch.no_grad():
+        via_cov = model(torch.from_numpy(whitener.transform(np.stack([cov, rest], axis=1))))
+        via_coefficients = model.forward_from_coefficients(
+            torch.from_numpy(analytic.astype(np.complex64)),
+            torch.from_numpy(whitener.inverse_sqrt_))
+    torch.testing.assert_close(via_coefficients, via_cov, rtol=1e-3, atol=1e-4)
+
+
 def test_whitener_seeds_the_filters_with_the_task_direction():
     from e2h.eeg.features import CovarianceWhitener
 
@@ -284,12 +302,20 @@ def test_cli_features_decode_and_accuracy_table(easy_subject, tmp_path, mlflow_u
     pd.DataFrame({"subject": ["01"], "vocab": ["6"], "top1": [0.9], "top3": [1.0]}).to_csv(
         oracle, sep="\t", index=False)
     table_path = tmp_path / "accuracy_table.tsv"
+    rendered, pooled = tmp_path / "accuracy_table.md", tmp_path / "pooled"
     assert main(["accuracy-table", "--predictions", str(out / "predictions.tsv"),
-                 "--oracle", str(oracle), "--out", str(table_path)]) == 0
+                 "--oracle", str(oracle), "--out", str(table_path), "--rendered", str(rendered),
+                 "--pooled-dir", str(pooled)]) == 0
     table = pd.read_csv(table_path, sep="\t")
     assert list(table["decoder"]) == ["wavelet_lda", "wavelet_lda", "oracle", "oracle"]
     assert table.loc[0, "sub-01"] == pytest.approx(metrics["top1"], abs=1e-4)
     assert {"mean", "sd"} <= set(table.columns)
+    markdown = rendered.read_text().splitlines()
+    assert markdown[0] == "| decoder | row | sub-01 | mean ± sd |"
+    assert f"| {100 * metrics['top1']:.2f} |" in markdown[2]
+    confusion = pd.read_csv(pooled / "vocab-6_wavelet_lda.tsv", sep="\t", index_col=0)
+    assert confusion.to_numpy().sum() == metrics["n_trials"]
+    assert (pooled / "vocab-6_wavelet_lda.png").is_file()
 
 
 def test_decode_rejects_an_unknown_decoder(easy_features, tmp_path, easy_subject):

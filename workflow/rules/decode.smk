@@ -54,7 +54,9 @@ rule accuracy_table:
     input:
         unpack(accuracy_table_inputs),
     output:
-        PATHS.accuracy_table,
+        table=PATHS.accuracy_table,
+        rendered=PATHS.accuracy_table.with_suffix(".md"),
+        pooled=directory(PATHS.pooled_confusion_dir),
     params:
         cfg=stage_config(),
         oracle=lambda w, input: f"--oracle {input.oracle}" if "oracle" in input.keys() else "",
@@ -69,8 +71,8 @@ rule accuracy_table:
         "../../envs/eeg.yaml"
     shell:
         "e2h accuracy-table --config-json {params.cfg} --predictions {input.predictions}"
-        " {params.oracle} --out {output}"
-        " > {log} 2>&1"
+        " {params.oracle} --out {output.table} --rendered {output.rendered}"
+        " --pooled-dir {output.pooled} > {log} 2>&1"
 
 
 rule decoding_report:

@@ -148,6 +148,26 @@ class BandConformer(nn.Module):
         log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
         return self.power_norm(log_power).reshape(len(cov), self.n_bands, -1)
 
+    def log_power_from_coefficients(self, analytic: torch.Tensor,
+                                    whitening: torch.Tensor) -> torch.Tensor:
+        """Inference without covariances: (B, C, D, T) complex wavelet coefficients and the
+        fitted whitening (D, C, C) → the same (B, D, F) as :meth:`filter_log_power` (eval
+        mode). The whitening is folded into per-band filters, F·C·T work per band instead of
+        C²·T for the covariance."""
+        filters = torch.einsum("fc,dce->dfe", self.filters, whitening)  # (D, F, C)
+        by_band = analytic.permute(0, 2, 1, 3)  # (B, D, C, T)
+        # Real matmuls on the real and imaginary parts: faster than complex einsum on CPU.
+        power = ((filters @ by_band.real) ** 2 + (filters @ by_band.imag) ** 2).mean(dim=-1)
+        log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
+        return self.power_norm(log_power).reshape(len(analytic), self.n_bands, -1)
+
+    def forward_from_coefficients(self, analytic: torch.Tensor,
+                                  whitening: torch.Tensor) -> torch.Tensor:
+        """Logits from wavelet coefficients (see :meth:`log_power_from_coefficients`)."""
+        tokens = self.token_act(self.project(self.log_power_from_coefficients(analytic,
+                                                                              whitening)))
+        return self.head(self._run_blocks(tokens)[1])
+
     def band_vectors(self, x: torch.Tensor) -> torch.Tensor:
         """Each band's tokeniser input (B, D, ·): the reconstruction target."""
         if self.tokenizer == "covariance":
@@ -164,6 +184,9 @@ class BandConformer(nn.Module):
         tokens = self.tokens(x)
         if mask is not None:  # (B, D) bool: True = masked band
             tokens = torch.where(mask.unsqueeze(-1), self.mask_token.expand_as(tokens), tokens)
+        return self._run_blocks(tokens)
+
+    def _run_blocks(self, tokens: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         tokens = tokens + self.position
         for block in self.blocks:
             tokens = block(tokens)

@@ -36,6 +36,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="predictions.tsv files (each with metrics.json beside it)")
     p.add_argument("--oracle", type=Path, default=None, help="oracle_accuracy.tsv")
     p.add_argument("--out", required=True, type=Path)
+    p.add_argument("--rendered", type=Path, default=None,
+                   help="also write the table as Markdown (mean ± sd column)")
+    p.add_argument("--pooled-dir", type=Path, default=None,
+                   help="also write confusion matrices pooled over subjects (tsv + png)")
     p.set_defaults(func=run_accuracy_table)
 
 
@@ -123,6 +127,22 @@ def run_decode(args: argparse.Namespace) -> int:
     return 0
 
 
+def write_pooled_confusions(pooled: dict, folder: Path) -> None:
+    """One confusion matrix (tsv + png) per (vocab, decoder), summed over subjects."""
+    import pandas as pd
+
+    from e2h.eeg import metrics as M
+    from e2h.io_utils import atomic_dir
+
+    with atomic_dir(folder) as tmp:
+        for (vocab, decoder), tables in sorted(pooled.items()):
+            confusion = M.confusion_table(pd.concat(tables, ignore_index=True))
+            stem = f"vocab-{vocab}_{decoder}"
+            confusion.to_csv(tmp / f"{stem}.tsv", sep="\t")
+            M.plot_confusion(confusion, tmp / f"{stem}.png",
+                             f"{decoder}, {vocab} words, {len(tables)} subjects pooled")
+
+
 def run_accuracy_table(args: argparse.Namespace) -> int:
     import pandas as pd
 
@@ -130,7 +150,7 @@ def run_accuracy_table(args: argparse.Namespace) -> int:
     from e2h.errors import E2HInputError
     from e2h.io_utils import atomic_path
 
-    rows = []
+    rows, pooled = [], {}
     for path in args.predictions:
         meta_path = path.parent / "metrics.json"
         if not meta_path.is_file():
@@ -144,6 +164,7 @@ def run_accuracy_table(args: argparse.Namespace) -> int:
             if column not in predictions.columns:
                 raise E2HInputError(path, column, "column missing")
         scores = M.summarize(predictions)
+        pooled.setdefault((str(meta["vocab"]), meta["decoder"]), []).append(predictions)
         rows.append({"decoder": meta["decoder"], "subject": str(meta["subject"]),
                      "vocab": str(meta["vocab"]), "top1": scores["top1"],
                      "top3": scores["top3"]})
@@ -156,6 +177,11 @@ def run_accuracy_table(args: argparse.Namespace) -> int:
     table = M.accuracy_table(pd.DataFrame(rows), oracle)
     with atomic_path(args.out) as tmp:
         table.to_csv(tmp, sep="\t", index=False, float_format="%.4f")
+    if args.rendered is not None:
+        with atomic_path(args.rendered) as tmp:
+            tmp.write_text(M.render_markdown(table))
+    if args.pooled_dir is not None:
+        write_pooled_confusions(pooled, args.pooled_dir)
     if args.config is not None:
         from e2h.tracking import RunKey, log_run
 

@@ -127,3 +127,16 @@ def accuracy_table(scores: pd.DataFrame, oracle: pd.DataFrame | None = None) -> 
     wide["_v"] = wide["vocab"].map({"6": 0, "24": 1}).fillna(2)
     wide = wide.sort_values(["_d", "_v", "metric"]).drop(columns=["_d", "_v", "vocab", "metric"])
     return wide.reset_index(drop=True)
+
+
+def render_markdown(table: pd.DataFrame) -> str:
+    """The accuracy table as Markdown in the paper's layout, with a ``mean ± sd`` column."""
+    subjects = [c for c in table.columns if c.startswith("sub-")]
+    header = ["decoder", "row", *subjects, "mean ± sd"]
+    lines = ["| " + " | ".join(header) + " |", "|" + "---|" * len(header)]
+    for _, row in table.iterrows():
+        cells = [f"{100 * row[s]:.2f}" if pd.notna(row[s]) else "" for s in subjects]
+        sd = "" if pd.isna(row["sd"]) else f" ± {100 * row['sd']:.2f}"
+        lines.append("| " + " | ".join([str(row["decoder"]), str(row["row"]), *cells,
+                                        f"{100 * row['mean']:.2f}{sd}"]) + " |")
+    return "\n".join(lines) + "\n\nAccuracies in %, held-out predictions only.\n"
