@@ -72,6 +72,12 @@ def bids_subject_inputs(wildcards):
     }
 
 
+def decode_mem_mb(wildcards, input):
+    """features.npz unpacked: the band covariances double (triangles → matrices), are stacked
+    with the baseline's and whitened per fold; about 4× the file, plus torch and the model."""
+    return int(1500 + 4 * input.size_mb)
+
+
 def preprocess_mem_mb(wildcards):
     """About 6 float64 copies of a run (measured: a 1035 s, 128-channel, 1 kHz run peaks at
     6.4 GB in preprocess_run and 6.8 GB in clean_subject)."""

@@ -41,7 +41,7 @@ rule decode:
         "benchmarks/decode/sub-{subject}_vocab-{vocab}_{decoder}.tsv"
     threads: 1
     resources:
-        mem_mb=2000,
+        mem_mb=decode_mem_mb,
     conda:
         "../../envs/eeg.yaml"
     shell:

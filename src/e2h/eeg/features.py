@@ -86,10 +86,13 @@ class FeatureSet:
             if getattr(self, name) is not None:
                 arrays[f"{name}_triu"] = pack_upper(getattr(self, name))
         with open(path, "wb") as handle:
-            np.savez_compressed(handle, **arrays)
+            # Uncompressed: float features barely compress, and decompressing the covariances
+            # cost every decode job seconds.
+            np.savez(handle, **arrays)
 
     @classmethod
-    def load(cls, path: Path | str) -> FeatureSet:
+    def load(cls, path: Path | str, covariances: bool = True) -> FeatureSet:
+        """Read ``features.npz``; ``covariances=False`` skips the (large) band covariances."""
         path = Path(path)
         try:
             data = np.load(path, allow_pickle=False)
@@ -108,9 +111,10 @@ class FeatureSet:
                    epochs=data["epochs"] if "epochs" in data else None,
                    epochs_sfreq=float(data["epochs_sfreq"]) if "epochs_sfreq" in data
                    else float("nan"),
-                   cov=unpack_upper(data["cov_triu"]) if "cov_triu" in data else None,
-                   rest_cov=unpack_upper(data["rest_cov_triu"]) if "rest_cov_triu" in data
-                   else None)
+                   cov=unpack_upper(data["cov_triu"]) if covariances and "cov_triu" in data
+                   else None,
+                   rest_cov=unpack_upper(data["rest_cov_triu"])
+                   if covariances and "rest_cov_triu" in data else None)
 
 
 def band_frequencies(fmin: float, fmax: float, n_bands: int) -> np.ndarray:
