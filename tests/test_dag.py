@@ -26,7 +26,7 @@ def test_default_dag(tmp_path):
     assert counts["retarget"] > 0  # the motion stage is part of `all`
     # decoding: 3 subjects x 2 vocabularies x the configured decoders, one accuracy table
     assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
-    assert counts["decode"] == 3 * 2 * 8
+    assert counts["decode"] == 3 * 2 * 7
 
 
 def test_tiny_dag_and_override_on_top_of_preset(tmp_path):

@@ -308,12 +308,12 @@ properties:
     additionalProperties: false
     properties:
       decoders:
-        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), conformer_power (the per-channel log-power tokeniser ablation), eegnet, csp, fbcsp, wavelet_lda, chance."
+        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), conformer_power (the paper-literal per-channel log-power tokeniser, an ablation; not in the default list to keep the Quickstart within budget), eegnet, csp, fbcsp, wavelet_lda, chance."
         type: array
         items: {type: string, enum: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]}
         minItems: 1
         uniqueItems: true
-        default: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]
+        default: [conformer, conformer_nossl, eegnet, csp, fbcsp, wavelet_lda, chance]
       split: {description: "auto = leave-one-session-out with ≥ 2 sessions, else stratified k-fold by trial; session; trial.", type: string, enum: [auto, session, trial], default: auto}
       n_folds: {description: "Folds of the stratified k-fold by trial (capped at the smallest class count).", type: integer, minimum: 2, maximum: 50, default: 5}
       val_fraction: {description: "Share of each fold's training trials held out (stratified) for early stopping.", type: number, minimum: 0, maximum: 0.5, default: 0.15}
