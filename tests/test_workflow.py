@@ -11,7 +11,10 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
+from e2h.config import load_config
 from e2h_testing import REPO
+
+DEFAULT_DECODERS = load_config()["decoder"]["decoders"]
 
 pytestmark = pytest.mark.slow
 
@@ -91,8 +94,8 @@ def test_real_bids_workflow(tmp_path, eegbci_root):
                              "subset6": ["left_fist", "right_fist"]}}
     configfile = tmp_path / "eegbci.yaml"
     configfile.write_text(json.dumps(config))
-    done = snakemake(tmp_path, *_eeg_targets(["001"], synthetic=False), "--configfile",
-                     str(configfile))
+    done = snakemake(tmp_path, *_eeg_targets(["001"], synthetic=False),
+                     "results/eeg/accuracy_table.tsv", "--configfile", str(configfile))
     assert done.returncode == 0, done.stderr[-3000:]
     html = (tmp_path / "results/reports/sub-001.html").read_text()
     assert "PowerLineFrequency 60.0 Hz" in html
@@ -107,6 +110,15 @@ def test_real_bids_workflow(tmp_path, eegbci_root):
     assert set(events["keyword"]) == {"left_fist", "right_fist"}
     assert set(events["task"]) == {"motorexecution", "motorimagery"}
     assert "Preprocessing" in html and "ICA components" in html
+    # The decoders ran on the real recording, in the same folds, left vs right fist.
+    table = pd.read_csv(tmp_path / "results/eeg/accuracy_table.tsv", sep="\t")
+    assert set(table["decoder"]) == set(DEFAULT_DECODERS) and "oracle" not in set(table["decoder"])
+    for decoder in DEFAULT_DECODERS:
+        metrics = json.loads((tmp_path / f"results/eeg/sub-001/vocab-24/{decoder}/metrics.json")
+                             .read_text())
+        assert metrics["n_classes"] == 2 and metrics["chance_top1"] == 0.5
+        assert metrics["n_trials"] == len(events)
+    assert "Decoding" in html
 
 
 def test_bad_config_is_one_clear_line(tmp_path):
