@@ -189,6 +189,9 @@ def run_accuracy_table(args: argparse.Namespace) -> int:
         means = pd.DataFrame(rows).groupby(["decoder", "vocab"])[["top1", "top3"]].mean()
         metrics = {f"{d}_vocab{v}_{m}_mean": float(means.loc[(d, v), m])
                    for d, v in means.index for m in ("top1", "top3")}
-        log_run(args.config, RunKey("accuracy_table"), metrics=metrics, artifacts=[args.out])
+        artifacts = [args.out] + ([args.rendered] if args.rendered is not None else [])
+        if args.pooled_dir is not None:
+            artifacts += sorted(args.pooled_dir.glob("*.png"))
+        log_run(args.config, RunKey("accuracy_table"), metrics=metrics, artifacts=artifacts)
     return 0
 
