@@ -144,9 +144,13 @@ class BandConformer(nn.Module):
 
     def filter_log_power(self, cov: torch.Tensor) -> torch.Tensor:
         """(B, D, C, C) band covariances → (B, D, F) normalised log power of the filters."""
-        power = torch.einsum("fc,bdce,fe->bdf", self.filters, cov, self.filters)
+        return self._normalised_log(torch.einsum("fc,bdce,fe->bdf", self.filters, cov,
+                                                 self.filters))
+
+    def _normalised_log(self, power: torch.Tensor) -> torch.Tensor:
+        """(B, D, F) filter power → BatchNorm-ed log power, same shape."""
         log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
-        return self.power_norm(log_power).reshape(len(cov), self.n_bands, -1)
+        return self.power_norm(log_power).reshape(len(power), self.n_bands, -1)
 
     def log_power_from_coefficients(self, analytic: torch.Tensor,
                                     whitening: torch.Tensor) -> torch.Tensor:
@@ -158,15 +162,16 @@ class BandConformer(nn.Module):
         by_band = analytic.permute(0, 2, 1, 3)  # (B, D, C, T)
         # Real matmuls on the real and imaginary parts: faster than complex einsum on CPU.
         power = ((filters @ by_band.real) ** 2 + (filters @ by_band.imag) ** 2).mean(dim=-1)
-        log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
-        return self.power_norm(log_power).reshape(len(analytic), self.n_bands, -1)
+        return self._normalised_log(power)
 
     def forward_from_coefficients(self, analytic: torch.Tensor,
                                   whitening: torch.Tensor) -> torch.Tensor:
         """Logits from wavelet coefficients (see :meth:`log_power_from_coefficients`)."""
-        tokens = self.token_act(self.project(self.log_power_from_coefficients(analytic,
-                                                                              whitening)))
+        tokens = self._project_tokens(self.log_power_from_coefficients(analytic, whitening))
         return self.head(self._run_blocks(tokens)[1])
+
+    def _project_tokens(self, log_power: torch.Tensor) -> torch.Tensor:
+        return self.token_act(self.project(log_power))
 
     def band_vectors(self, x: torch.Tensor) -> torch.Tensor:
         """Each band's tokeniser input (B, D, ·): the reconstruction target."""
@@ -177,7 +182,7 @@ class BandConformer(nn.Module):
 
     def tokens(self, x: torch.Tensor) -> torch.Tensor:
         if self.tokenizer == "covariance":
-            return self.token_act(self.project(self.filter_log_power(x)))
+            return self._project_tokens(self.filter_log_power(x))
         return self.token_act(self.spatial(self._as_image(x)).squeeze(2).transpose(1, 2))
 
     def encode(self, x: torch.Tensor, mask: torch.Tensor | None = None):

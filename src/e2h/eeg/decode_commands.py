@@ -76,7 +76,7 @@ def run_decode(args: argparse.Namespace) -> int:
 
     from e2h.eeg import metrics as M
     from e2h.eeg.features import FeatureSet
-    from e2h.eeg.train import DECODERS, fit_final, run_cross_validation, tokenizer_of
+    from e2h.eeg.train import DECODERS, fit_final, run_cross_validation, uses_covariances
     from e2h.errors import E2HInputError
     from e2h.io_utils import atomic_path, write_json
     from e2h.tracking import RunKey, log_run
@@ -87,7 +87,7 @@ def run_decode(args: argparse.Namespace) -> int:
         raise E2HInputError(args.features, "--decoder",
                             f"{args.decoder!r} is not one of {', '.join(DECODERS)}")
     features = FeatureSet.load(args.features,
-                               covariances=tokenizer_of(args.decoder, args.config) == "covariance")
+                               covariances=uses_covariances(args.decoder, args.config))
     subject = args.subject or subject_from_path(args.features) or "unknown"
     result = run_cross_validation(features, args.decoder, args.vocab, args.config)
     summary = M.summarize(result.predictions)

@@ -250,17 +250,22 @@ def wavelet_features(segments_uv: np.ndarray, sfreq: float, freqs: np.ndarray, n
 
 
 def wavelet_covariances(segments_uv: np.ndarray, sfreq: float, freqs: np.ndarray,
-                        n_cycles: float, pad_samples: int, chunk: int = 64) -> np.ndarray:
-    """Per-band covariance of padded segments (FFT Morlet bank; the margin is dropped first).
+                        n_cycles: float, pad_samples: int, n_time_bins: int | None = None,
+                        chunk: int = 64) -> tuple[np.ndarray, np.ndarray]:
+    """Per-band covariances and log band power of padded segments in one FFT Morlet pass
+    (the margin is dropped first).
 
     segments_uv: (trials, channels, pad + window + pad) µV. Returns float32 (trials, bands,
-    channels, channels), µV².
+    channels, channels) µV², and the :func:`wavelet_features` array of the same transform.
     """
-    out = []
+    covs, powers = [], []
     for start in range(0, len(segments_uv), chunk):
         analytic = morlet_analytic_fft(segments_uv[start:start + chunk], sfreq, freqs, n_cycles)
-        out.append(band_covariances(analytic[..., pad_samples:analytic.shape[-1] - pad_samples]))
-    return np.concatenate(out)
+        window = analytic[..., pad_samples:analytic.shape[-1] - pad_samples]
+        covs.append(band_covariances(window))
+        powers.append(_time_pool(window.real ** 2 + window.imag ** 2, n_time_bins)
+                      .astype(np.float32))
+    return np.concatenate(covs), np.concatenate(powers)
 
 
 def read_clean_events(path: Path | str) -> pd.DataFrame:
@@ -353,20 +358,23 @@ def build_features(raw, events: pd.DataFrame, features_config: Mapping[str, Any]
     segments = grid.decimate(segments)
     new_sfreq = sfreq / decim
     n_cycles = float(cfg["n_cycles"])
+    method = cfg.get("wavelet", "fft")
     started = time.perf_counter()
-    X = wavelet_features(segments, new_sfreq, freqs, n_cycles, grid.pad_dec,
-                         cfg.get("n_time_bins"), method=cfg.get("wavelet", "fft"))
-    log.info("%s: wavelet features %s in %.2f s (decim %d → %.1f Hz, %s)", source, X.shape,
-             time.perf_counter() - started, decim, new_sfreq, cfg.get("wavelet", "fft"))
     cov = rest_cov = None
-    if cfg.get("covariance", True):
-        started = time.perf_counter()
-        cov = wavelet_covariances(segments, new_sfreq, freqs, n_cycles, grid.pad_dec)
-        if baseline is not None:
-            rest_cov = wavelet_covariances(grid.decimate(rest_segments), new_sfreq, freqs,
-                                           n_cycles, grid.pad_dec)
-        log.info("%s: band covariances %s (baseline %s) in %.2f s", source, cov.shape,
-                 baseline, time.perf_counter() - started)
+    if cfg.get("covariance", True) and method == "fft":  # one transform gives both
+        cov, X = wavelet_covariances(segments, new_sfreq, freqs, n_cycles, grid.pad_dec,
+                                     cfg.get("n_time_bins"))
+    else:
+        X = wavelet_features(segments, new_sfreq, freqs, n_cycles, grid.pad_dec,
+                             cfg.get("n_time_bins"), method=method)
+        if cfg.get("covariance", True):
+            cov, _ = wavelet_covariances(segments, new_sfreq, freqs, n_cycles, grid.pad_dec)
+    if baseline is not None:
+        rest_cov, _ = wavelet_covariances(grid.decimate(rest_segments), new_sfreq, freqs,
+                                          n_cycles, grid.pad_dec)
+    log.info("%s: wavelet features %s, band covariances %s (baseline %s) in %.2f s (decim %d "
+             "→ %.1f Hz, %s)", source, X.shape, None if cov is None else cov.shape, baseline,
+             time.perf_counter() - started, decim, new_sfreq, method)
     epochs = None
     if cfg.get("save_epochs", True):
         epochs = segments[..., grid.pad_dec:segments.shape[-1] - grid.pad_dec].astype(np.float32)
@@ -428,8 +436,11 @@ class CovarianceWhitener:
         n = reference.shape[-1]
         ridge = self.shrinkage * np.trace(reference, axis1=-2, axis2=-1) / n
         reference = reference + ridge[:, None, None] * np.eye(n)
-        self.inverse_sqrt_ = _symmetric_power(reference, -0.5).astype(np.float32)
-        self.task_mean_ = self.transform(stacked).astype(np.float64).mean(axis=0)
+        inverse_sqrt = _symmetric_power(reference, -0.5)
+        self.inverse_sqrt_ = inverse_sqrt.astype(np.float32)
+        # Whitening is linear: the mean of the whitened covariances is the whitened mean.
+        window_mean = stacked[:, 0].astype(np.float64).mean(axis=0)
+        self.task_mean_ = inverse_sqrt @ window_mean @ inverse_sqrt
         return self
 
     def transform(self, stacked: np.ndarray) -> np.ndarray:

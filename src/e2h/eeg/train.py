@@ -95,9 +95,14 @@ def tokenizer_of(name: str, config: Mapping[str, Any]) -> str | None:
     return None
 
 
+def uses_covariances(name: str, config: Mapping[str, Any]) -> bool:
+    """Whether a decoder reads the band covariances (the Conformer's covariance tokeniser)."""
+    return tokenizer_of(name, config) == "covariance"
+
+
 def input_scaler(name: str, config: Mapping[str, Any]):
     """The per-fold input normaliser of a neural decoder (fitted on training trials only)."""
-    if tokenizer_of(name, config) == "covariance":
+    if uses_covariances(name, config):
         return CovarianceWhitener(config["decoder"]["conformer"].get("whitening_shrinkage", 1e-3))
     return ChannelBandStandardizer(kept_axes=1 if name == "eegnet" else 2)
 
@@ -115,7 +120,7 @@ def build_neural(name: str, inputs: np.ndarray, n_outputs: int, sfreq: float,
     common = dict(d_model=c["d_model"], n_heads=c["n_heads"], ffn_dim=c["ffn_dim"],
                   n_blocks=c["n_blocks"], dropout=c["dropout"], conv_kernel=c["conv_kernel"],
                   mask_ratio=c["mask_ratio"], pooling=c.get("pooling", "flatten"))
-    if tokenizer_of(name, config) == "covariance":
+    if uses_covariances(name, config):
         n_filters = min(int(c.get("n_filters", 16)), inputs.shape[-1])
         init = None
         if isinstance(scaler, CovarianceWhitener):
@@ -241,7 +246,7 @@ def decoder_inputs(features: FeatureSet, name: str, config: Mapping[str, Any]) -
         if features.epochs is None:
             raise ValueError(f"decoder {name} needs the epochs array (features.save_epochs)")
         return features.epochs
-    if tokenizer_of(name, config) == "covariance":
+    if uses_covariances(name, config):
         if features.cov is None:
             raise ValueError(f"decoder {name} needs band covariances (features.covariance)")
         parts = [features.cov] + ([features.rest_cov] if features.rest_cov is not None else [])
