@@ -28,8 +28,8 @@ import torch
 from scipy.signal import resample_poly
 
 from e2h.config import load_config
-from e2h.eeg import features as F
-from e2h.eeg.conformer import BandConformer
+from e2h.decode import features as F
+from e2h.decode.conformer import BandConformer
 
 
 def main() -> None:

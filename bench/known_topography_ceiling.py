@@ -24,8 +24,8 @@ from scipy.signal import butter, sosfiltfilt
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 
 from e2h.config import load_config
-from e2h.eeg.features import FeatureSet
-from e2h.eeg.splits import make_folds
+from e2h.decode.features import FeatureSet
+from e2h.decode.splits import make_folds
 from e2h.workflow_paths import WorkflowPaths
 
 

@@ -7,7 +7,7 @@ from pathlib import Path
 
 import pytest
 
-from e2h_testing import EEGBCI_ROOT, REPO, tiny_config
+from e2h_testing import EEGBCI_ROOT, REPO, snakemake, tiny_config
 
 os.environ.setdefault("MPLBACKEND", "Agg")
 
@@ -42,3 +42,17 @@ def mlflow_uri(tmp_path, monkeypatch) -> str:
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
     return uri
+
+
+@pytest.fixture(scope="session")
+def tiny_run(tmp_path_factory):
+    """One tiny-preset run of the default target (`all`: every stage in the DAG), shared by
+    every test that only reads its outputs; the umask is set so that file modes are known."""
+    workdir = tmp_path_factory.mktemp("tiny")
+    previous = os.umask(0o022)
+    try:
+        done = snakemake(workdir, "--config", "preset=tiny")
+    finally:
+        os.umask(previous)
+    assert done.returncode == 0, done.stderr[-3000:]
+    return workdir

@@ -15,3 +15,29 @@ def tiny_config(**synth_eeg) -> dict:
     from e2h.config import load_config
 
     return load_config(overrides={"preset": "tiny", "synth": {"eeg": synth_eeg}})
+
+
+def snakemake(workdir: Path, *args: str, timeout: int = 1200):
+    """Run the workflow through the snakemake CLI in ``workdir`` (2 cores); the finished
+    process (stdout/stderr captured). MLflow goes to the workdir's own results/."""
+    import os
+    import subprocess
+    import sys
+
+    env = dict(os.environ)
+    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
+    env.pop("MLFLOW_TRACKING_URI", None)
+    env["MPLBACKEND"] = "Agg"
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"),
+           "--directory", str(workdir), "--cores", "2", *args]
+    return subprocess.run(cmd, capture_output=True, text=True, env=env, timeout=timeout)
+
+
+def readme_block(marker: str) -> str:
+    """The fenced code block of README.md whose first line contains ``marker``."""
+    text = (REPO / "README.md").read_text()
+    for block in text.split("```")[1::2]:
+        body = block.split("\n", 1)[1] if "\n" in block else ""
+        if marker in body.splitlines()[0] if body else False:
+            return body
+    raise LookupError(f"README.md has no code block starting with {marker!r}")

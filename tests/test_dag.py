@@ -23,10 +23,20 @@ def test_default_dag(tmp_path):
                                   "validate_preprocessing": 3, "preprocessing_table": 1,
                                   "decoding_report": 3, "subject_report": 3}
     assert counts["all"] == 1
-    assert counts["retarget"] > 0  # the motion stage is part of `all`
-    # decoding: 3 subjects x 2 vocabularies x the configured decoders, one accuracy table
+    # decoding: one job per subject x vocabulary trains every configured decoder
     assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
-    assert counts["decode"] == 3 * 2 * 7
+    assert counts["decode"] == 3 * 2
+    # motion: 24 words x 2 clips, imported and retargeted in batches of motion.batch_size (16)
+    assert _batches(counts, "retarget_b") == _batches(counts, "import_motion_b") == 3
+
+
+def _batches(counts, prefix):
+    return sum(n for name, n in counts.items() if name.startswith(prefix))
+
+
+def test_motion_batch_size_sets_the_job_count(tmp_path):
+    counts = rule_counts(dry_run_jobs(tmp_path, {"motion": {"batch_size": 5}}))
+    assert _batches(counts, "retarget_b") == 10  # ceil(48 / 5)
 
 
 def test_tiny_dag_and_override_on_top_of_preset(tmp_path):
@@ -43,8 +53,9 @@ def test_subject_selection(tmp_path):
 def test_real_bids_dag_has_no_synthesis(tmp_path, eegbci_root):
     config = {"eeg": {"bids_root": str(eegbci_root),
                       "keyword_map": {"left_fist": "left_fist", "right_fist": "right_fist"}},
-              "vocabulary": {"words": ["left_fist", "right_fist", "rest"],
-                             "subset6": ["left_fist", "right_fist"]}}
+              "vocabulary": {"words": ["left_fist", "right_fist"],
+                             "subset6": ["left_fist", "right_fist"],
+                             "motion": {"left_fist": "punching", "right_fist": "waving"}}}
     jobs = dry_run_jobs(tmp_path, config)
     counts = rule_counts(jobs)
     assert "synthesize_eeg" not in counts and "validate_preprocessing" not in counts
@@ -53,6 +64,28 @@ def test_real_bids_dag_has_no_synthesis(tmp_path, eegbci_root):
     runs = sorted(w["recording"] for name, w in jobs if name == "preprocess_run")
     assert runs == ["task-motorexecution_run-03", "task-motorexecution_run-07",
                     "task-motorimagery_run-04", "task-motorimagery_run-08"]
+
+
+def test_a_word_without_motion_fails_at_dag_build_naming_it(tmp_path):
+    config = {"vocabulary": {"words": ["left_fist", "right_fist", "running"],
+                             "subset6": ["left_fist", "right_fist"],
+                             "motion": {"left_fist": "punching"}}}
+    with pytest.raises(WorkflowError, match=r"config key vocabulary\.motion: word 'right_fist' "
+                                            r"has no motion"):
+        dry_run_jobs(tmp_path, config)
+    config["vocabulary"]["motion"]["right_fist"] = "waving"
+    counts = rule_counts(dry_run_jobs(tmp_path, config))
+    assert _batches(counts, "retarget_b") == 1  # 3 motions x 2 clips in one batch
+
+
+def test_the_synthetic_library_holds_the_mapped_motions():
+    from e2h.config import load_config
+    from e2h.synth.motion import clip_names
+
+    config = load_config(overrides={"vocabulary": {
+        "words": ["left_fist", "right_fist", "running"], "subset6": ["left_fist", "running"],
+        "motion": {"left_fist": "punching", "right_fist": "punching"}}})
+    assert clip_names(config) == ["punching_00", "punching_01", "running_00", "running_01"]
 
 
 def test_bad_config_fails_at_dag_build(tmp_path):

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 import json
-import os
+import stat
 import subprocess
 import sys
 from pathlib import Path
@@ -12,39 +12,9 @@ import pandas as pd
 import pytest
 
 from e2h.config import load_config
-from e2h_testing import REPO
-
-DEFAULT_DECODERS = load_config()["decoder"]["decoders"]
+from e2h_testing import readme_block, snakemake
 
 pytestmark = pytest.mark.slow
-
-
-def _env(tmp_path: Path) -> dict[str, str]:
-    env = dict(os.environ)
-    env["PATH"] = f"{Path(sys.executable).parent}{os.pathsep}{env['PATH']}"
-    env.pop("MLFLOW_TRACKING_URI", None)
-    env["MPLBACKEND"] = "Agg"
-    return env
-
-
-def snakemake(workdir: Path, *args: str) -> subprocess.CompletedProcess:
-    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"),
-           "--directory", str(workdir), "--cores", "2", *args]
-    return subprocess.run(cmd, capture_output=True, text=True, env=_env(workdir), timeout=1200)
-
-
-def _eeg_targets(subjects, synthetic=True) -> list[str]:
-    """The EEG side of `all` (the motion side has tests of its own)."""
-    table = ["results/eeg/preprocess_validation.tsv"] if synthetic else []
-    return [f"results/reports/sub-{s}.html" for s in subjects] + table
-
-
-@pytest.fixture(scope="module")
-def tiny_run(tmp_path_factory):
-    workdir = tmp_path_factory.mktemp("tiny")
-    done = snakemake(workdir, *_eeg_targets(["01", "02"]), "--config", "preset=tiny")
-    assert done.returncode == 0, done.stderr[-3000:]
-    return workdir
 
 
 def _active_runs(workdir: Path, **tags):
@@ -62,18 +32,50 @@ def test_tiny_workflow_outputs(tiny_run):
     html = (tiny_run / "results/reports/sub-01.html").read_text()
     for section in ("Power spectrum", "Evoked per keyword", "Time–frequency",
                     "Injected artefacts", "Oracle accuracy", "PSD before / after",
-                    "ICA components", "Artefact metrics per run"):
+                    "ICA components", "Artefact metrics per run", "Decoding"):
         assert section in html
     for rule in ("synthesize_eeg", "dataset_report", "subject_report"):
         assert (tiny_run / "logs" / rule / "sub-01.log").is_file()
         assert (tiny_run / "benchmarks" / rule / "sub-01.tsv").is_file()
+    # one decode job per subject x vocabulary wrote every decoder's folder
+    for decoder in load_config(overrides={"preset": "tiny"})["decoder"]["decoders"]:
+        assert (tiny_run / f"results/eeg/sub-02/vocab-24/{decoder}/metrics.json").is_file()
+    assert (tiny_run / "logs/decode/sub-02_vocab-24.log").is_file()
+    # the motion stage: 6 clips retargeted in one batch
+    summary = pd.read_csv(tiny_run / "results/motion/retarget_summary.tsv", sep="\t")
+    assert len(summary) == 6
+    assert (tiny_run / "logs/retarget/b000.log").is_file()
+
+
+def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):
+    """Under umask 022 every output is 0644 and every folder 0755 (not the temp files' 0600)."""
+    private = []
+    for root in ("results", "resources"):
+        for path in (tiny_run / root).rglob("*"):
+            mode = stat.S_IMODE(path.stat().st_mode)
+            if (path.is_dir() and mode != 0o755) or (path.is_file() and mode & 0o044 != 0o044):
+                private.append(f"{path.relative_to(tiny_run)} {oct(mode)}")
+    assert not private, private[:10]
+
+
+def test_job_commands_carry_the_config_as_a_short_file_argument(tiny_run):
+    config_files = sorted((tiny_run / "results/configs").glob("stage-*.json"))
+    assert config_files
+    for config_file in config_files:
+        assert "seed" in json.loads(config_file.read_text())
+    done = snakemake(tiny_run, "-n", "-p", "--forcerun", "accuracy_table", "--config",
+                     "preset=tiny")
+    commands = [ln for ln in done.stdout.splitlines() if ln.lstrip().startswith("e2h ")]
+    assert commands and all(len(ln) < 600 for ln in commands), commands
 
 
 def test_tiny_workflow_tracks_one_run_per_rule_and_wildcards(tiny_run):
     assert len(_active_runs(tiny_run, stage="synthesize_eeg")) == 2
     assert len(_active_runs(tiny_run, stage="report")) == 2
-    done = snakemake(tiny_run, *_eeg_targets(["01", "02"]), "--forcerun", "dataset_report",
-                     "--config", "preset=tiny")
+    decoders = load_config(overrides={"preset": "tiny"})["decoder"]["decoders"]
+    assert len(_active_runs(tiny_run, stage="decode")) == 2 * 2 * len(decoders)
+    assert len(_active_runs(tiny_run, stage="retarget")) == 6
+    done = snakemake(tiny_run, "--forcerun", "dataset_report", "--config", "preset=tiny")
     assert done.returncode == 0, done.stderr[-3000:]
     runs = _active_runs(tiny_run, stage="data_report")
     assert sorted(r.data.tags["subject"] for r in runs) == ["01", "02"]
@@ -82,20 +84,36 @@ def test_tiny_workflow_tracks_one_run_per_rule_and_wildcards(tiny_run):
 
 
 def test_rerun_is_a_no_op(tiny_run):
-    done = snakemake(tiny_run, *_eeg_targets(["01", "02"]), "-n", "--config", "preset=tiny")
+    done = snakemake(tiny_run, "-n", "--config", "preset=tiny")
     assert done.returncode == 0
     assert "Nothing to be done" in done.stdout + done.stderr
 
 
+def readme_eeg_config(bids_root: Path) -> dict:
+    """The README's own-data example (my_eeg.yaml) as written, its BIDS root made absolute."""
+    import yaml
+
+    config = yaml.safe_load(readme_block("my_eeg.yaml"))
+    assert config["eeg"]["bids_root"] == "../shared/data/eegbci_bids"
+    config["eeg"]["bids_root"] = str(bids_root)
+    return config
+
+
+def test_readme_own_data_example_dry_runs_its_default_target(tmp_path, eegbci_root):
+    from dag import dry_run_jobs, rule_counts
+
+    counts = rule_counts(dry_run_jobs(tmp_path, readme_eeg_config(eegbci_root)))
+    assert counts["subject_report"] == 1 and counts["accuracy_table"] == 1
+    assert counts["synthesize_motion"] == 1
+    assert sum(n for name, n in counts.items() if name.startswith("retarget_b")) == 1
+
+
 def test_real_bids_workflow(tmp_path, eegbci_root):
-    config = {"eeg": {"bids_root": str(eegbci_root),
-                      "keyword_map": {"left_fist": "left_fist", "right_fist": "right_fist"}},
-              "vocabulary": {"words": ["left_fist", "right_fist", "rest"],
-                             "subset6": ["left_fist", "right_fist"]}}
-    configfile = tmp_path / "eegbci.yaml"
+    """The README's own-data example, run as written: its default target (`all`)."""
+    config = readme_eeg_config(eegbci_root)
+    configfile = tmp_path / "my_eeg.yaml"
     configfile.write_text(json.dumps(config))
-    done = snakemake(tmp_path, *_eeg_targets(["001"], synthetic=False),
-                     "results/eeg/accuracy_table.tsv", "--configfile", str(configfile))
+    done = snakemake(tmp_path, "--configfile", str(configfile))
     assert done.returncode == 0, done.stderr[-3000:]
     html = (tmp_path / "results/reports/sub-001.html").read_text()
     assert "PowerLineFrequency 60.0 Hz" in html
@@ -103,22 +121,33 @@ def test_real_bids_workflow(tmp_path, eegbci_root):
     assert [i["title"] for i in manifest["items"]][:3] == ["Power spectrum (raw)",
                                                            "Trials per keyword",
                                                            "Evoked per keyword"]
-    assert not (tmp_path / "resources").exists()
+    assert not (tmp_path / "resources/synth_eeg").exists()
     labels = pd.read_csv(tmp_path / "results/eeg/sub-001/ica_labels.tsv", sep="\t")
     assert (labels["ica_band_hz"] == "1-72").all()  # 160 Hz cannot carry 100 Hz
     events = pd.read_csv(tmp_path / "results/eeg/sub-001/sub-001_clean_events.tsv", sep="\t")
     assert set(events["keyword"]) == {"left_fist", "right_fist"}
     assert set(events["task"]) == {"motorexecution", "motorimagery"}
     assert "Preprocessing" in html and "ICA components" in html
-    # The decoders ran on the real recording, in the same folds, left vs right fist.
+    # Every decoder of the example ran on the real recording, in the same folds.
+    decoders = config["decoder"]["decoders"]
     table = pd.read_csv(tmp_path / "results/eeg/accuracy_table.tsv", sep="\t")
-    assert set(table["decoder"]) == set(DEFAULT_DECODERS) and "oracle" not in set(table["decoder"])
-    for decoder in DEFAULT_DECODERS:
-        metrics = json.loads((tmp_path / f"results/eeg/sub-001/vocab-24/{decoder}/metrics.json")
-                             .read_text())
+    assert set(table["decoder"]) == set(decoders) and "oracle" not in set(table["decoder"])
+    assert not table["row"].str.contains("Top-3|24 words").any()  # 2 classes, named as such
+    assert table["row"].str.contains("2 words").all()
+    folds = None
+    for decoder in decoders:
+        folder = tmp_path / f"results/eeg/sub-001/vocab-24/{decoder}"
+        metrics = json.loads((folder / "metrics.json").read_text())
         assert metrics["n_classes"] == 2 and metrics["chance_top1"] == 0.5
-        assert metrics["n_trials"] == len(events)
-    assert "Decoding" in html
+        assert metrics["n_trials"] == len(events) and 0 <= metrics["p_top1"] <= 1
+        fold_of = pd.read_csv(folder / "predictions.tsv", sep="\t",
+                              dtype={"trial_id": str}).set_index("trial_id")["fold"]
+        folds = fold_of if folds is None else folds
+        assert fold_of.sort_index().equals(folds.sort_index())  # the same folds for all
+    assert "Decoding" in html and "p vs chance" in html
+    # ... and the motion stage built the mapped motions (left_fist → punching, right_fist → waving)
+    robot = sorted(p.stem for p in (tmp_path / "results/motion/robot").glob("*.npz"))
+    assert robot == ["punching_00", "punching_01", "waving_00", "waving_01"]
 
 
 def test_bad_config_is_one_clear_line(tmp_path):
@@ -129,6 +158,7 @@ def test_bad_config_is_one_clear_line(tmp_path):
 
 
 def test_missing_events_tsv_is_one_clear_line(tmp_path, synth_dataset):
+    import os
     import shutil
 
     root = tmp_path / "bids"
@@ -137,10 +167,11 @@ def test_missing_events_tsv_is_one_clear_line(tmp_path, synth_dataset):
     victim.unlink()
     config = json.dumps({"vocabulary": synth_dataset["config"]["vocabulary"], "eeg": {},
                          "report": {}, "results_dir": str(tmp_path / "results")})
+    env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
     done = subprocess.run(
         [sys.executable, "-m", "e2h.cli", "data-report", "--config-json", config,
          "--subject", "01", "--bids-root", str(root), "--out", str(tmp_path / "frag")],
-        capture_output=True, text=True, env=_env(tmp_path), timeout=300)
+        capture_output=True, text=True, env=env, timeout=300)
     assert done.returncode == 2
     errors = [ln for ln in done.stderr.splitlines() if "error:" in ln]
     assert errors == [f"e2h data-report: error: {victim}: events.tsv: missing (needed for "

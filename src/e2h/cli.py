@@ -15,8 +15,8 @@ COMMAND_MODULES = (
     "e2h.synth.commands",
     "e2h.eeg.commands",
     "e2h.eeg.preprocess_commands",
-    "e2h.eeg.decode_commands",
-    "e2h.eeg.decoding_report",
+    "e2h.decode.commands",
+    "e2h.decode.report",
     "e2h.motion.commands",
     "e2h.report",
 )

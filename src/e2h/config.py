@@ -148,6 +148,9 @@ def _check_cross_field(config: dict[str, Any]) -> None:
     outside = [w for w in config["vocabulary"]["subset6"] if w not in words]
     if outside:
         raise ConfigError(f"config key vocabulary.subset6: {outside} not in vocabulary.words")
+    stray = sorted(set(config["vocabulary"].get("motion") or {}) - set(words))
+    if stray:
+        raise ConfigError(f"config key vocabulary.motion: {stray} not in vocabulary.words")
     eeg = config.get("synth", {}).get("eeg", {})
     iti = eeg.get("protocol", {}).get("iti_s")
     if iti and iti[0] > iti[1]:
@@ -159,6 +162,14 @@ def _check_cross_field(config: dict[str, Any]) -> None:
     for lo, hi in eeg.get("signal", {}).get("bands_hz", []):
         if lo >= hi:
             raise ConfigError(f"config key synth.eeg.signal.bands_hz: band [{lo}, {hi}] is empty")
+
+
+def word_motions(config: Mapping[str, Any]) -> dict[str, str]:
+    """Vocabulary word → the motion keyword the robot performs for it (``vocabulary.motion``;
+    a word it does not name maps to itself)."""
+    vocabulary = config["vocabulary"]
+    mapping = vocabulary.get("motion") or {}
+    return {word: mapping.get(word, word) for word in vocabulary["words"]}
 
 
 def config_hash(config: Mapping[str, Any]) -> str:

@@ -92,8 +92,12 @@ class WorkflowPaths:
     def features(self, subject: str) -> Path:
         return self.eeg_dir(subject) / "features.npz"
 
+    def vocab_dir(self, subject: str, vocab: str) -> Path:
+        """Decoder results of one subject × vocabulary ("6" / "24"), a folder per decoder."""
+        return self.eeg_dir(subject) / f"vocab-{vocab}"
+
     def decoder_dir(self, subject: str, vocab: str, decoder: str) -> Path:
-        return self.eeg_dir(subject) / f"vocab-{vocab}" / decoder
+        return self.vocab_dir(subject, vocab) / decoder
 
     def decoding_report(self, subject: str) -> Path:
         """Report fragment of the decoder stage (accuracies, confusion, learning curves)."""
@@ -142,8 +146,29 @@ class WorkflowPaths:
                 + [self.retarget_figure(c) for c in clips] + [self.retarget_summary])
 
     @property
+    def stage_config_dir(self) -> Path:
+        """The configuration each job was given (JSON files named by content hash)."""
+        return self.results / "configs"
+
+    @property
     def mlflow_db(self) -> Path:
         return self.results / "mlflow.db"
+
+
+def write_stage_config(sections: Mapping[str, Any], folder: Path) -> Path:
+    """``folder/stage-<hash>.json`` holding ``sections`` (written once; the name is the content
+    hash, so an existing file already holds exactly this)."""
+    import json
+
+    from e2h.config import config_hash
+    from e2h.io_utils import atomic_path
+
+    path = Path(folder) / f"stage-{config_hash(sections)}.json"
+    if not path.is_file():
+        path.parent.mkdir(parents=True, exist_ok=True)
+        with atomic_path(path) as tmp:
+            tmp.write_text(json.dumps(sections, sort_keys=True, indent=1) + "\n")
+    return path
 
 
 def preprocess_outputs(eeg_dir: Path, subject: str) -> dict[str, Path]:

@@ -1,9 +1,7 @@
 # Shared by all rules files: the effective configuration, path helpers, input functions, targets.
 # No science here: everything testable lives in the e2h package.
 
-import json
 import os
-import shlex
 
 from snakemake.utils import min_version, validate
 
@@ -36,15 +34,15 @@ wildcard_constraints:
     decoder="[a-z0-9_]+",
 
 
-def json_arg(value):
-    """A config section as one shell-quoted JSON argument for `e2h ... --config-json`."""
-    return shlex.quote(json.dumps(value, sort_keys=True))
-
-
 def stage_config(*sections):
-    """The config sections a job needs (plus seed, paths, tracking), as one JSON shell argument."""
-    keys = ("seed", "preset", "results_dir", "resources_dir", "tracking") + sections
-    return json_arg({k: config[k] for k in keys if k in config})
+    """The config sections a job needs (plus seed, paths, tracking) as ``@<file>`` for
+    `e2h ... --config-json`: a JSON file named by its content under results/configs/, written
+    when the DAG is built. Shell commands stay short (a failed job's error is not buried under
+    the config), and a changed config is a changed file name, so its jobs re-run."""
+    keys = ("seed", "preset", "results_dir", "resources_dir", "tracking", *sections)
+    path = wp.write_stage_config({k: config[k] for k in keys if k in config},
+                                 PATHS.stage_config_dir)
+    return f"@{path}"
 
 
 # --- input functions and resources of the stage rules ------------------------------------
@@ -70,6 +68,16 @@ def bids_subject_inputs(wildcards):
         "subject": PATHS.bids_subject_dir(wildcards.subject),
         "description": PATHS.bids_dataset_description,
     }
+
+
+DECODER_FILES = ("predictions.tsv", "metrics.json", "model.pt", "confusion.tsv",
+                 "confusion.png", "learning_curves.png")
+
+
+def decoder_outputs():
+    """Every file of every configured decoder of one {subject} × {vocab} job."""
+    return [str(PATHS.decoder_dir("{subject}", "{vocab}", d) / name)
+            for d in config["decoder"]["decoders"] for name in DECODER_FILES]
 
 
 def decode_mem_mb(wildcards, input):

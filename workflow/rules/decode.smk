@@ -1,5 +1,6 @@
 # Keyword decoding: cue-locked wavelet features per subject, cross-validated decoders per
-# subject × vocabulary (6 / 24 words) × decoder, the paper-layout accuracy table, and the
+# subject × vocabulary (6 / 24 words), every configured decoder in one job (one import, one
+# load of the features), the paper-layout accuracy table, and the
 # decoding section of each subject's report.
 
 
@@ -29,25 +30,24 @@ rule decode:
     input:
         PATHS.features("{subject}"),
     output:
-        predictions=PATHS.decoder_dir("{subject}", "{vocab}", "{decoder}") / "predictions.tsv",
-        metrics=PATHS.decoder_dir("{subject}", "{vocab}", "{decoder}") / "metrics.json",
-        model=PATHS.decoder_dir("{subject}", "{vocab}", "{decoder}") / "model.pt",
+        decoder_outputs(),
     params:
         cfg=stage_config("vocabulary", "features", "decoder"),
-        out_dir=lambda w: PATHS.decoder_dir(w.subject, w.vocab, w.decoder),
+        decoders=config["decoder"]["decoders"],
+        out_root=lambda w: PATHS.vocab_dir(w.subject, w.vocab),
     log:
-        "logs/decode/sub-{subject}_vocab-{vocab}_{decoder}.log",
+        "logs/decode/sub-{subject}_vocab-{vocab}.log",
     benchmark:
-        "benchmarks/decode/sub-{subject}_vocab-{vocab}_{decoder}.tsv"
+        "benchmarks/decode/sub-{subject}_vocab-{vocab}.tsv"
     threads: 1
     resources:
         mem_mb=decode_mem_mb,
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h decode --config-json {params.cfg} --features {input} --decoder {wildcards.decoder}"
+        "e2h decode --config-json {params.cfg} --features {input} --decoders {params.decoders}"
         " --vocab {wildcards.vocab} --subject {wildcards.subject} --threads {threads}"
-        " --out-dir {params.out_dir} > {log} 2>&1"
+        " --out-root {params.out_root} > {log} 2>&1"
 
 
 rule accuracy_table:

@@ -3,9 +3,14 @@
 
 from functools import partial
 
-from e2h.motion.sources import motion_clips
+from e2h.motion.sources import clip_batches, motion_clips
 
-MOTION_CLIPS = motion_clips(config, PATHS.synth_motion_dir)
+try:
+    MOTION_CLIPS = motion_clips(config, PATHS.synth_motion_dir)
+except ConfigError as err:  # one line naming the key, no traceback
+    raise WorkflowError(str(err)) from None
+# Clips are imported and retargeted in batches (motion.batch_size): start-up paid once per job.
+MOTION_BATCHES = clip_batches(MOTION_CLIPS, config["motion"]["batch_size"])
 
 
 wildcard_constraints:
@@ -38,50 +43,58 @@ rule synthesize_motion:
         "e2h synth-motion --config-json {params.cfg} --out-dir {params.out_dir} > {log} 2>&1"
 
 
-rule import_motion:
-    input:
-        lambda wc: MOTION_CLIPS[wc.clip].path,
-    output:
-        PATHS.motion_library_clip("{clip}"),
-    params:
-        cfg=stage_config("vocabulary", "motion"),
-        kind=lambda wc: MOTION_CLIPS[wc.clip].kind,
-        keyword=lambda wc: MOTION_CLIPS[wc.clip].keyword,
-    log:
-        "logs/import_motion/{clip}.log",
-    benchmark:
-        "benchmarks/import_motion/{clip}.tsv"
-    threads: 1
-    resources:
-        mem_mb=500,
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h import-motion --config-json {params.cfg} --source {input} --kind {params.kind}"
-        " --keyword {params.keyword} --name {wildcards.clip} --out {output} > {log} 2>&1"
+# One import_motion_<batch> and one retarget_<batch> rule per batch of clips (outputs must be
+# known without wildcards, so the batches are rules of their own).
+for _batch, _clips in MOTION_BATCHES.items():
 
+    rule:
+        name:
+            f"import_motion_{_batch}"
+        input:
+            [MOTION_CLIPS[c].path for c in _clips],
+        output:
+            [PATHS.motion_library_clip(c) for c in _clips],
+        params:
+            cfg=stage_config("vocabulary", "motion"),
+            kind=config["motion"]["source"].replace("synthetic", "amass"),
+            keywords=[MOTION_CLIPS[c].keyword for c in _clips],
+            names=_clips,
+        log:
+            f"logs/import_motion/{_batch}.log",
+        benchmark:
+            f"benchmarks/import_motion/{_batch}.tsv"
+        threads: 1
+        resources:
+            mem_mb=500,
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h import-motion --config-json {params.cfg} --source {input} --kind {params.kind}"
+            " --keyword {params.keywords} --name {params.names} --out {output} > {log} 2>&1"
 
-rule retarget:
-    input:
-        PATHS.motion_library_clip("{clip}"),
-    output:
-        clip=PATHS.robot_clip("{clip}"),
-        metrics=PATHS.retarget_metrics("{clip}"),
-        figure=PATHS.retarget_figure("{clip}"),
-    params:
-        cfg=stage_config("vocabulary", "motion", "robot"),
-    log:
-        "logs/retarget/{clip}.log",
-    benchmark:
-        "benchmarks/retarget/{clip}.tsv"
-    threads: 1
-    resources:
-        mem_mb=800,
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h retarget --config-json {params.cfg} --clip {input} --out {output.clip}"
-        " --metrics {output.metrics} --figure {output.figure} > {log} 2>&1"
+    rule:
+        name:
+            f"retarget_{_batch}"
+        input:
+            [PATHS.motion_library_clip(c) for c in _clips],
+        output:
+            clips=[PATHS.robot_clip(c) for c in _clips],
+            metrics=[PATHS.retarget_metrics(c) for c in _clips],
+            figures=[PATHS.retarget_figure(c) for c in _clips],
+        params:
+            cfg=stage_config("vocabulary", "motion", "robot"),
+        log:
+            f"logs/retarget/{_batch}.log",
+        benchmark:
+            f"benchmarks/retarget/{_batch}.tsv"
+        threads: 1
+        resources:
+            mem_mb=800,
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h retarget --config-json {params.cfg} --clip {input} --out {output.clips}"
+            " --metrics {output.metrics} --figure {output.figures} > {log} 2>&1"
 
 
 rule retarget_summary:

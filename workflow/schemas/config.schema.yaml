@@ -42,6 +42,15 @@ properties:
         items: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
         minItems: 2
         uniqueItems: true
+      motion:
+        description: >
+          Word → the motion keyword the robot performs when that word is decoded (e.g.
+          {left_fist: punching, right_fist: waving} for a motor-imagery recording). A word not
+          named maps to itself. Checked when the DAG is built: every word's motion must be one the
+          motion source has (the synthetic library's generators, or clips of an AMASS/BVH source).
+        type: object
+        additionalProperties: {type: string, pattern: "^[a-z][a-z0-9_]*$"}
+        default: {}
 
   eeg:
     type: object
@@ -276,7 +285,7 @@ properties:
             default: [eye blink, muscle artifact, heart beat]
           reject_threshold: {description: Remove a component when a reject class's probability exceeds this., type: number, minimum: 0, maximum: 1, default: 0.9}
   features:
-    description: Cue-locked epochs and wavelet band features (the decoders' input; e2h.eeg.features).
+    description: Cue-locked epochs and wavelet band features (the decoders' input; e2h.decode.features).
     type: object
     default: {}
     additionalProperties: false
@@ -302,15 +311,15 @@ properties:
         default: [-1.0, 0.0]
       save_epochs: {description: "Also store the decimated cue-locked window as `epochs` (trials, channels, times) for EEGNet and CSP baselines.", type: boolean, default: true}
   decoder:
-    description: Keyword decoders (Conformer and baselines), splits and training budgets (e2h.eeg.train).
+    description: Keyword decoders (Conformer and baselines), splits and training budgets (e2h.decode.train).
     type: object
     default: {}
     additionalProperties: false
     properties:
       decoders:
-        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), conformer_power (the paper-literal per-channel log-power tokeniser, an ablation; not in the default list to keep the Quickstart within budget), eegnet, csp, fbcsp, wavelet_lda, chance."
+        description: "Decoders to run: conformer (α·CE + β·masked-band reconstruction), conformer_nossl (β = 0 ablation), conformer_power (the paper-literal per-channel log-power tokeniser, an ablation; not in the default list to keep the Quickstart within budget), eegnet, csp, fbcsp, wavelet_lda, mne_csp (MNE's own CSP + LDA motor-imagery recipe, a reference for real data), chance."
         type: array
-        items: {type: string, enum: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]}
+        items: {type: string, enum: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, mne_csp, chance]}
         minItems: 1
         uniqueItems: true
         default: [conformer, conformer_nossl, eegnet, csp, fbcsp, wavelet_lda, chance]
@@ -362,6 +371,20 @@ properties:
             maxItems: 2
             default: [8.0, 30.0]
           n_components: {description: "CSP spatial filters.", type: integer, minimum: 1, maximum: 64, default: 6}
+      mne_csp:
+        description: "MNE's CSP + LDA motor-imagery recipe (mne.decoding.CSP, no regularisation, plain LDA): the reference on real motor imagery."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          band:
+            description: "Band-pass before CSP, Hz (MNE's example: 7–30)."
+            type: array
+            items: {type: number, exclusiveMinimum: 0}
+            minItems: 2
+            maxItems: 2
+            default: [7.0, 30.0]
+          n_components: {description: "CSP spatial filters (MNE's example: 4).", type: integer, minimum: 1, maximum: 64, default: 4}
       fbcsp:
         type: object
         default: {}
@@ -489,6 +512,14 @@ properties:
         type: string
         enum: [y, z]
         default: y
+      batch_size:
+        description: >
+          Clips per import_motion / retarget job (fewer, fatter jobs: start-up and imports are
+          paid once per batch; one MLflow run per clip either way).
+        type: integer
+        minimum: 1
+        maximum: 10000
+        default: 16
       synth:
         description: The synthetic keyword motion library (the embedded default source).
         type: object
@@ -496,7 +527,7 @@ properties:
         additionalProperties: false
         properties:
           keywords:
-            description: Keywords to synthesise; null → every vocabulary word.
+            description: Keywords to synthesise; null → the motions of every vocabulary word (vocabulary.motion).
             type: [array, "null"]
             items: {type: string}
             default: null

@@ -1,1 +1,1 @@
-"""EEG stage: BIDS reading, preprocessing, features, decoders."""
+"""EEG stage: BIDS reading and preprocessing (bad channels, line noise, ICA + ICLabel)."""

@@ -28,21 +28,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out-dir", required=True, type=Path)
     p.set_defaults(func=run_synth_motion)
 
-    p = subparsers.add_parser("import-motion", help="AMASS npz or BVH → common motion clip")
+    p = subparsers.add_parser("import-motion", help="AMASS npz or BVH → common motion clips "
+                              "(--source, --keyword, --name and --out pair up by position)")
     add_config_argument(p)
-    p.add_argument("--source", required=True, type=Path)
+    p.add_argument("--source", required=True, type=Path, nargs="+")
     p.add_argument("--kind", required=True, choices=("amass", "bvh"))
-    p.add_argument("--keyword", required=True)
-    p.add_argument("--name", required=True)
-    p.add_argument("--out", required=True, type=Path)
+    p.add_argument("--keyword", required=True, nargs="+")
+    p.add_argument("--name", required=True, nargs="+")
+    p.add_argument("--out", required=True, type=Path, nargs="+")
     p.set_defaults(func=run_import_motion)
 
-    p = subparsers.add_parser("retarget", help="retarget one human clip to the robot")
+    p = subparsers.add_parser("retarget", help="retarget human clips to the robot (--clip, --out, "
+                              "--metrics and --figure pair up by position)")
     add_config_argument(p)
-    p.add_argument("--clip", required=True, type=Path, help="common-format human clip npz")
-    p.add_argument("--out", required=True, type=Path, help="robot clip npz")
-    p.add_argument("--metrics", required=True, type=Path, help="metrics json")
-    p.add_argument("--figure", required=True, type=Path, help="human/robot figure strip png")
+    p.add_argument("--clip", required=True, type=Path, nargs="+",
+                   help="common-format human clip npz")
+    p.add_argument("--out", required=True, type=Path, nargs="+", help="robot clip npz")
+    p.add_argument("--metrics", required=True, type=Path, nargs="+", help="metrics json")
+    p.add_argument("--figure", required=True, type=Path, nargs="+",
+                   help="human/robot figure strip png")
     p.set_defaults(func=run_retarget)
 
     p = subparsers.add_parser("retarget-summary", help="per-clip metrics → summary table")
@@ -62,58 +66,71 @@ def run_synth_motion(args: argparse.Namespace) -> int:
     return 0
 
 
+def _paired(args: argparse.Namespace, *names: str) -> list[tuple]:
+    """The per-clip argument lists zipped; E2HInputError when their lengths differ."""
+    from e2h.errors import E2HInputError
+
+    lists = [getattr(args, n) for n in names]
+    if len({len(v) for v in lists}) != 1:
+        counts = ", ".join(f"--{n} {len(v)}" for n, v in zip(names, lists, strict=True))
+        raise E2HInputError(lists[0][0], f"--{names[0]}", f"per-clip lists differ ({counts})")
+    return list(zip(*lists, strict=True))
+
+
 def run_import_motion(args: argparse.Namespace) -> int:
     from e2h.motion.io import read_amass, read_bvh, save_clip
 
     motion = args.config.get("motion") or {}
-    if args.kind == "amass":
-        clip = read_amass(args.source, keyword=args.keyword,
-                          smpl_model_dir=motion.get("smpl_model_dir"))
-    else:
-        clip = read_bvh(args.source, keyword=args.keyword,
-                        joint_map=motion.get("bvh_joint_map"),
-                        stature_m=float(motion.get("bvh_stature_m", 1.55)),
-                        up_axis=motion.get("bvh_up_axis", "y"))
-    clip.name = args.name
-    save_clip(clip, args.out)
-    log.info("%s: %d frames at %.0f fps (%s)", args.name, clip.n_frames, clip.fps, clip.source)
+    for source, keyword, name, out in _paired(args, "source", "keyword", "name", "out"):
+        if args.kind == "amass":
+            clip = read_amass(source, keyword=keyword, smpl_model_dir=motion.get("smpl_model_dir"))
+        else:
+            clip = read_bvh(source, keyword=keyword, joint_map=motion.get("bvh_joint_map"),
+                            stature_m=float(motion.get("bvh_stature_m", 1.55)),
+                            up_axis=motion.get("bvh_up_axis", "y"))
+        clip.name = name
+        save_clip(clip, out)
+        log.info("%s: %d frames at %.0f fps (%s)", name, clip.n_frames, clip.fps, clip.source)
     return 0
 
 
 def run_retarget(args: argparse.Namespace) -> int:
-    from e2h.motion.evaluate import clip_metrics, figure_strip
-    from e2h.motion.io import load_clip
-    from e2h.motion.retarget import (
-        RobotKinematics,
-        load_robot_clip,
-        retarget_clip,
-        retarget_settings,
-        save_robot_clip,
-    )
+    from e2h.motion.retarget import RobotKinematics, retarget_settings
     from e2h.robot.spec import robot_spec_from_config
-    from e2h.tracking import RunKey, log_run
 
     settings = retarget_settings(args.config)
-    human = load_clip(args.clip)
     robot = RobotKinematics.load(robot_spec_from_config(args.config))
+    for clip, out, metrics, figure in _paired(args, "clip", "out", "metrics", "figure"):
+        retarget_one(args.config, settings, robot, clip, out, metrics, figure)
+    return 0
+
+
+def retarget_one(config: dict, settings: dict, robot, clip_path: Path, out: Path,
+                 metrics_path: Path, figure: Path) -> None:
+    """Retarget one human clip: robot clip, metrics json, figure strip and its MLflow run."""
+    from e2h.motion.evaluate import clip_metrics, figure_strip
+    from e2h.motion.io import load_clip
+    from e2h.motion.retarget import load_robot_clip, retarget_clip, save_robot_clip
+    from e2h.tracking import RunKey, log_run
+
+    human = load_clip(clip_path)
     result = retarget_clip(human, robot, settings)
-    save_robot_clip(result, args.out)
-    metrics = clip_metrics(load_robot_clip(args.out), robot)
+    save_robot_clip(result, out)
+    metrics = clip_metrics(load_robot_clip(out), robot)
     metrics["throughput_fps"] = human.n_frames / max(result.ik_seconds, 1e-9)
     metrics["scale"] = result.scale
     payload = {"clip": human.name, "keyword": human.keyword, "robot": result.robot,
                "source": human.source, **metrics}
-    write_json(args.metrics, payload)
-    figure_strip(human.joints, load_robot_clip(args.out), robot, args.figure,
+    write_json(metrics_path, payload)
+    figure_strip(human.joints, load_robot_clip(out), robot, figure,
                  n_panels=int(settings["figure_frames"]),
                  title=f"{human.name} ({human.keyword}): human (top) / {result.robot} (bottom)")
     log.info("%s: %s", human.name, {k: round(v, 3) for k, v in metrics.items()})
-    log_run(args.config, RunKey(stage="retarget", keyword=human.keyword,
-                                extra=(("clip", human.name),)),
+    log_run(config, RunKey(stage="retarget", keyword=human.keyword,
+                           extra=(("clip", human.name),)),
             params={k: v for k, v in settings.items()} | {"robot": result.robot,
                                                             "source": human.source},
-            metrics=metrics, artifacts=[args.metrics, args.figure])
-    return 0
+            metrics=metrics, artifacts=[metrics_path, figure])
 
 
 def run_retarget_summary(args: argparse.Namespace) -> int:

@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import csv
 import re
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -30,7 +30,41 @@ def _safe(name: str) -> str:
 
 
 def motion_clips(config: Mapping[str, Any], synth_dir: Path) -> dict[str, ClipSource]:
-    """Clip name → source for the configured ``motion.source``."""
+    """Clip name → source for the configured ``motion.source``, after checking that every
+    vocabulary word's motion (``vocabulary.motion``) is one that source has."""
+    clips = _source_clips(config, synth_dir)
+    check_word_motions(config, clips)
+    return clips
+
+
+def check_word_motions(config: Mapping[str, Any], clips: Mapping[str, ClipSource]) -> None:
+    """ConfigError naming the first vocabulary word whose motion the source cannot supply."""
+    from e2h.config import word_motions
+
+    source = (config.get("motion") or {}).get("source", "synthetic")
+    if source == "synthetic":
+        from e2h.synth.motion import GENERATORS
+
+        known, what = set(GENERATORS), "the synthetic motion library knows"
+    else:
+        known, what = {c.keyword for c in clips.values()}, f"the {source} clips cover"
+    for word, motion in word_motions(config).items():
+        if motion not in known:
+            named = "" if motion == word else f" (mapped to {motion!r})"
+            raise ConfigError(
+                f"config key vocabulary.motion: word {word!r}{named} has no motion; "
+                f"{what}: {', '.join(sorted(known))} (map it to one of them in "
+                f"vocabulary.motion, e.g. {{{word}: <motion>}})")
+
+
+def clip_batches(clips: Sequence[str], batch_size: int) -> dict[str, list[str]]:
+    """Batch label (``b000``, ...) → clip names, ``batch_size`` clips each, in sorted order."""
+    names = sorted(clips)
+    return {f"b{i // batch_size:03d}": names[i:i + batch_size]
+            for i in range(0, len(names), batch_size)}
+
+
+def _source_clips(config: Mapping[str, Any], synth_dir: Path) -> dict[str, ClipSource]:
     motion = config.get("motion") or {}
     source = motion.get("source", "synthetic")
     if source == "synthetic":

@@ -30,7 +30,7 @@ from typing import Any
 import numpy as np
 import pandas as pd
 
-from e2h.io_utils import atomic_path, write_json
+from e2h.io_utils import atomic_path, honour_umask, write_json
 from e2h.synth.eeg import (
     CLEAN_COMPONENTS,
     SubjectModel,
@@ -213,6 +213,7 @@ def synthesize_subject(
         }
         _write_truth(stage_truth, subject, model, truth, artefacts)
         _replace_dir(stage_bids / f"sub-{subject}", bids_root / f"sub-{subject}")
+        honour_umask(stage_truth, is_dir=True)  # mkdtemp made it private (0700)
         _replace_dir(stage_truth, truth_root / f"sub-{subject}")
     finally:
         shutil.rmtree(stage_bids, ignore_errors=True)

@@ -581,10 +581,19 @@ def variations(seed: int, keyword_index: int, count: int, duration_s: float) -> 
     return out
 
 
+def library_keywords(config: Mapping[str, Any]) -> list[str]:
+    """Motion keywords of the synthetic library: ``motion.synth.keywords``, else the motions
+    the vocabulary's words map to (``vocabulary.motion``, identity by default)."""
+    from e2h.config import word_motions
+
+    synth = (config.get("motion") or {}).get("synth") or {}
+    return list(synth.get("keywords") or dict.fromkeys(word_motions(config).values()))
+
+
 def clip_names(config: Mapping[str, Any]) -> list[str]:
     """Names of the synthetic clips the config asks for: ``{keyword}_{k:02d}``."""
     synth = (config.get("motion") or {}).get("synth") or {}
-    words = synth.get("keywords") or config["vocabulary"]["words"]
+    words = library_keywords(config)
     count = int(synth.get("variations_per_keyword", 2))
     return [f"{word}_{k:02d}" for word in words for k in range(count)]
 
@@ -593,7 +602,7 @@ def synthesize_library(config: Mapping[str, Any], out_dir: Path | str) -> list[P
     """Write every synthetic clip of the config as ``out_dir/{keyword}_{k:02d}.npz`` (AMASS)."""
     out_dir = Path(out_dir)
     synth = (config.get("motion") or {}).get("synth") or {}
-    words: Sequence[str] = synth.get("keywords") or config["vocabulary"]["words"]
+    words: Sequence[str] = library_keywords(config)
     count = int(synth.get("variations_per_keyword", 2))
     duration = float(synth.get("duration_s", 4.0))
     vocabulary = list(config["vocabulary"]["words"])

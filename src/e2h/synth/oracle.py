@@ -24,6 +24,7 @@ import numpy as np
 import scipy.fft as sfft
 from scipy.signal import butter, sosfiltfilt
 
+from e2h.decode.metrics import top_k_accuracy
 from e2h.synth.eeg import SubjectModel
 
 
@@ -94,13 +95,6 @@ class OracleFeatures:
         n_kw, n_bands = len(self.model.keywords), len(self.model.spec.bands)
         idx = np.asarray(keyword_indices)
         return np.concatenate([b * n_kw + idx for b in range(n_bands + 1)])
-
-
-def top_k_accuracy(proba: np.ndarray, y: np.ndarray, k: int) -> float:
-    """Share of rows whose true class index ``y`` is among the ``k`` largest probabilities."""
-    k = min(k, proba.shape[1])
-    top = np.argsort(-proba, axis=1)[:, :k]
-    return float(np.mean(np.any(top == y[:, None], axis=1)))
 
 
 def cross_validated_accuracy(

@@ -83,7 +83,7 @@ def read_decoder_result(folder: Path | str) -> DecoderResult:
 
 def read_predictions(folder: Path) -> pd.DataFrame:
     """``folder/predictions.tsv`` with its ``true``, ``predicted`` and ``p_<keyword>`` columns."""
-    from e2h.eeg.metrics import PROBA_PREFIX
+    from e2h.decode.metrics import PROBA_PREFIX
 
     path = folder / "predictions.tsv"
     if not path.is_file():
@@ -152,17 +152,19 @@ def _score_rows(results: Sequence[DecoderResult], oracle: pd.DataFrame | None) -
     """Long table (decoder, vocab, split, top1, top3, n_trials): decoders, oracle, chance."""
     rows = [{"decoder": r.decoder, "vocab": r.vocab, "split": str(r.metrics["split"]),
              "top1": float(r.metrics["top1"]), "top3": float(r.metrics["top3"]),
-             "n_trials": int(r.metrics["n_trials"])} for r in results]
+             "n_trials": int(r.metrics["n_trials"]),
+             "p_top1": float(r.metrics.get("p_top1", float("nan")))} for r in results]
     if oracle is not None:
         rows += [{"decoder": ORACLE_ROW, "vocab": str(o["vocab"]), "split": "",
                   "top1": float(o["top1"]), "top3": float(o["top3"]),
-                  "n_trials": o.get("n_trials", pd.NA)} for _, o in oracle.iterrows()]
+                  "n_trials": o.get("n_trials", pd.NA), "p_top1": float("nan")}
+                 for _, o in oracle.iterrows()]
     chance: dict[str, DecoderResult] = {}
     for r in results:
         chance.setdefault(r.vocab, r)
     rows += [{"decoder": CHANCE_ROW, "vocab": v, "split": "",
               "top1": float(r.metrics["chance_top1"]), "top3": float(r.metrics["chance_top3"]),
-              "n_trials": pd.NA} for v, r in chance.items()]
+              "n_trials": pd.NA, "p_top1": float("nan")} for v, r in chance.items()]
     return pd.DataFrame(rows)
 
 
@@ -170,29 +172,49 @@ def scores_table(results: Sequence[DecoderResult],
                  oracle: pd.DataFrame | None = None) -> pd.DataFrame:
     """One row per decoder (input order), then ``oracle`` (when given) and ``chance level``.
 
-    Columns: decoder, split, then per vocabulary present ("6" before "24"):
-    ``top-1 (V words)``, ``top-3 (V words)``, ``trials (V words)``. ``oracle``: rows of one
-    subject from :func:`read_oracle`. Missing cells (e.g. trials of the chance row) are NA.
+    Columns: decoder, split, then per vocabulary present ("6" before "24"), named by its real
+    size L (e.g. "6 words", or "2 words" on a 2-class recording; see
+    :func:`~e2h.decode.metrics.vocab_labels`): ``top-1 (L)``, ``p vs chance (L)`` (one-sided
+    binomial p-value of the top-1, from ``metrics.json``), ``top-3 (L)`` (only with more than 3
+    classes) and ``trials (L)``. ``oracle``: rows of one subject from :func:`read_oracle`.
+    Missing cells (e.g. trials of the chance row) are NA.
     """
+    from e2h.decode.metrics import shows_top3, vocab_labels
+
     long = _score_rows(results, oracle)
+    n_classes = {}
+    for r in results:
+        n_classes.setdefault(r.vocab, int(r.metrics.get("n_classes") or _classes_from(r)))
+    labels = vocab_labels(n_classes)
     table = pd.DataFrame({"decoder": list(dict.fromkeys(long["decoder"]))})
     splits = long.groupby("decoder", sort=False)["split"].agg(
         lambda s: "/".join(dict.fromkeys(x for x in s if x)))
     table["split"] = table["decoder"].map(splits)
-    for vocab in (v for v in VOCABS if v in set(long["vocab"])):
+    for vocab in (v for v in VOCABS if v in labels):
         part = long[long["vocab"] == vocab].set_index("decoder")
-        table[f"top-1 ({vocab} words)"] = table["decoder"].map(part["top1"])
-        table[f"top-3 ({vocab} words)"] = table["decoder"].map(part["top3"])
-        table[f"trials ({vocab} words)"] = table["decoder"].map(part["n_trials"]).astype("Int64")
+        label = labels[vocab]
+        table[f"top-1 ({label})"] = table["decoder"].map(part["top1"])
+        table[f"p vs chance ({label})"] = table["decoder"].map(part["p_top1"])
+        if shows_top3(n_classes[vocab]):
+            table[f"top-3 ({label})"] = table["decoder"].map(part["top3"])
+        table[f"trials ({label})"] = table["decoder"].map(part["n_trials"]).astype("Int64")
     return table
 
 
+def _classes_from(result: DecoderResult) -> int:
+    """Class count of a metrics.json without ``n_classes``: from its balanced chance level."""
+    return round(1.0 / float(result.metrics["chance_top1"]))
+
+
 def display_table(table: pd.DataFrame) -> pd.DataFrame:
-    """``table`` with its integer (Int64) columns as text, missing cells empty, for HTML."""
+    """``table`` with its integer (Int64) columns and p-values as text, missing cells empty,
+    for HTML."""
     shown = table.copy()
     for column in shown.columns:
         if isinstance(shown[column].dtype, pd.Int64Dtype):
             shown[column] = ["" if pd.isna(v) else str(int(v)) for v in shown[column]]
+        elif column.startswith("p vs chance"):
+            shown[column] = ["" if pd.isna(v) else f"{v:.2g}" for v in shown[column]]
     return shown
 
 
@@ -216,7 +238,11 @@ def _confusion_caption(result: DecoderResult) -> str:
 def _table_caption(results: Sequence[DecoderResult], with_oracle: bool) -> str:
     splits = ", ".join(sorted({str(r.metrics["split"]) for r in results}))
     caption = (f"Held-out accuracy (cross-validated, split by {splits}: every trial predicted by "
-               "a model that never saw it). Chance level: balanced classes.")
+               "a model that never saw it). Chance level: balanced classes. p vs chance: "
+               "one-sided exact binomial test of the top-1 hits against the larger of 1/K and "
+               "the commonest keyword's share; p < 0.05 means distinguishable from chance. "
+               "Top-3 is shown only for more than 3 keywords (it is 100 % for any decoder "
+               "otherwise).")
     if with_oracle:
         caption += (" Oracle: classifier that knows the injected patterns, on artefact-free "
                     "held-out trials (the ceiling).")
@@ -235,7 +261,7 @@ def build_decoding_fragment(subject: str, decoder_dirs: Sequence[Path | str],
         E2HInputError: a folder lacks ``metrics.json`` / ``predictions.tsv`` (or the Conformer's
             ``learning_curves.png``), or a file lacks a field or column.
     """
-    from e2h.eeg.metrics import confusion_figure, confusion_table
+    from e2h.decode.metrics import confusion_figure, confusion_table
 
     results = read_subject_results(subject, decoder_dirs)
     oracle = read_oracle(oracle_path, subject) if oracle_path is not None else None

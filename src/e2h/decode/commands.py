@@ -18,12 +18,14 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="features.npz to write")
     p.set_defaults(func=run_features)
 
-    p = subparsers.add_parser("decode", help="cross-validate one decoder on one subject")
+    p = subparsers.add_parser("decode", help="cross-validate decoders on one subject × vocabulary")
     add_config_argument(p)
     p.add_argument("--features", required=True, type=Path)
-    p.add_argument("--decoder", required=True)
+    p.add_argument("--decoders", required=True, nargs="+",
+                   help="decoders to train in turn (one result folder each under --out-root)")
     p.add_argument("--vocab", required=True, choices=["6", "24"])
-    p.add_argument("--out-dir", required=True, type=Path)
+    p.add_argument("--out-root", required=True, type=Path,
+                   help="the vocabulary's folder; results go to OUT_ROOT/<decoder>/")
     p.add_argument("--subject", default=None,
                    help="subject label (default: from a sub-XX part of --features)")
     p.add_argument("--threads", type=int, default=1, help="torch CPU threads")
@@ -46,7 +48,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 def run_features(args: argparse.Namespace) -> int:
     import mne
 
-    from e2h.eeg.features import build_features, read_clean_events
+    from e2h.decode.features import build_features, read_clean_events
     from e2h.errors import E2HInputError
     from e2h.io_utils import atomic_path
 
@@ -68,33 +70,47 @@ def subject_from_path(path: Path) -> str | None:
 
 
 def run_decode(args: argparse.Namespace) -> int:
+    """Every requested decoder in turn on one features file (imports and loading paid once)."""
     import matplotlib
 
     matplotlib.use("Agg")
-    import numpy as np
     import torch
 
-    from e2h.eeg import metrics as M
-    from e2h.eeg.features import FeatureSet
-    from e2h.eeg.train import DECODERS, fit_final, run_cross_validation, uses_covariances
+    from e2h.decode.features import FeatureSet
+    from e2h.decode.train import DECODERS, uses_covariances
     from e2h.errors import E2HInputError
-    from e2h.io_utils import atomic_path, write_json
-    from e2h.tracking import RunKey, log_run
 
     torch.set_num_threads(max(1, args.threads))
     torch.use_deterministic_algorithms(True, warn_only=True)  # same seed → same predictions
-    if args.decoder not in DECODERS:
-        raise E2HInputError(args.features, "--decoder",
-                            f"{args.decoder!r} is not one of {', '.join(DECODERS)}")
-    features = FeatureSet.load(args.features,
-                               covariances=uses_covariances(args.decoder, args.config))
+    unknown = [d for d in args.decoders if d not in DECODERS]
+    if unknown:
+        raise E2HInputError(args.features, "--decoders",
+                            f"{unknown} not among {', '.join(DECODERS)}")
+    features = FeatureSet.load(
+        args.features, covariances=any(uses_covariances(d, args.config) for d in args.decoders))
     subject = args.subject or subject_from_path(args.features) or "unknown"
-    result = run_cross_validation(features, args.decoder, args.vocab, args.config)
+    for decoder in args.decoders:
+        decode_one(features, decoder, args.vocab, subject, args.config, args.features,
+                   args.out_root / decoder)
+    return 0
+
+
+def decode_one(features, decoder: str, vocab: str, subject: str, config: dict,
+               features_path: Path, out: Path) -> None:
+    """Cross-validate one decoder, fit its final model, write its folder and its MLflow run."""
+    import numpy as np
+    import torch
+
+    from e2h.decode import metrics as M
+    from e2h.decode.train import fit_final, run_cross_validation
+    from e2h.io_utils import atomic_path, write_json
+    from e2h.tracking import RunKey, log_run
+
+    result = run_cross_validation(features, decoder, vocab, config)
     summary = M.summarize(result.predictions)
-    out = args.out_dir
     out.mkdir(parents=True, exist_ok=True)
     final_epochs = int(np.median(result.best_epochs)) if result.best_epochs else None
-    state = fit_final(features, args.decoder, args.vocab, args.config,
+    state = fit_final(features, decoder, vocab, config,
                       epochs=max(1, final_epochs) if final_epochs else None)
     with atomic_path(out / "model.pt") as tmp:
         torch.save(state, tmp)
@@ -103,36 +119,34 @@ def run_decode(args: argparse.Namespace) -> int:
     confusion = M.confusion_table(result.predictions)
     with atomic_path(out / "confusion.tsv") as tmp:
         confusion.to_csv(tmp, sep="\t")
-    title = f"sub-{subject} vocab-{args.vocab} {args.decoder}"
+    title = f"sub-{subject} vocab-{vocab} {decoder}"
     with atomic_path(out / "confusion.png") as tmp:
         M.plot_confusion(confusion, tmp, title)
     with atomic_path(out / "learning_curves.png") as tmp:
         M.plot_learning_curves(result.metric_history, tmp, title)
-    payload = {"subject": subject, "vocab": args.vocab, "decoder": args.decoder,
+    payload = {"subject": subject, "vocab": vocab, "decoder": decoder,
                "split": result.split, "best_epochs": result.best_epochs,
                "final_epochs": final_epochs, "fit_seconds": result.fit_seconds,
                "keywords": result.keywords, **summary}
     write_json(out / "metrics.json", payload)
-    log_run(args.config, RunKey("decode", subject=subject, vocab=args.vocab,
-                                extra=(("decoder", args.decoder),)),
-            params={"decoder": args.decoder, "split": result.split,
-                    "features": str(args.features),
-                    "decoder_config": json.dumps(args.config["decoder"], sort_keys=True),
-                    "features_config": json.dumps(args.config.get("features", {}),
-                                                  sort_keys=True)},
+    log_run(config, RunKey("decode", subject=subject, vocab=vocab,
+                           extra=(("decoder", decoder),)),
+            params={"decoder": decoder, "split": result.split,
+                    "features": str(features_path),
+                    "decoder_config": json.dumps(config["decoder"], sort_keys=True),
+                    "features_config": json.dumps(config.get("features", {}), sort_keys=True)},
             metrics={k: v for k, v in summary.items() if isinstance(v, int | float)}
             | {"fit_seconds": result.fit_seconds},
             metric_history=result.metric_history,
             artifacts=[out / n for n in ("predictions.tsv", "metrics.json", "confusion.tsv",
                                          "confusion.png", "learning_curves.png")])
-    return 0
 
 
 def write_pooled_confusions(pooled: dict, folder: Path) -> None:
     """One confusion matrix (tsv + png) per (vocab, decoder), summed over subjects."""
     import pandas as pd
 
-    from e2h.eeg import metrics as M
+    from e2h.decode import metrics as M
     from e2h.io_utils import atomic_dir
 
     with atomic_dir(folder) as tmp:
@@ -147,7 +161,7 @@ def write_pooled_confusions(pooled: dict, folder: Path) -> None:
 def run_accuracy_table(args: argparse.Namespace) -> int:
     import pandas as pd
 
-    from e2h.eeg import metrics as M
+    from e2h.decode import metrics as M
     from e2h.errors import E2HInputError
     from e2h.io_utils import atomic_path
 
@@ -168,7 +182,7 @@ def run_accuracy_table(args: argparse.Namespace) -> int:
         pooled.setdefault((str(meta["vocab"]), meta["decoder"]), []).append(predictions)
         rows.append({"decoder": meta["decoder"], "subject": str(meta["subject"]),
                      "vocab": str(meta["vocab"]), "top1": scores["top1"],
-                     "top3": scores["top3"]})
+                     "top3": scores["top3"], "n_classes": scores["n_classes"]})
     oracle = None
     if args.oracle is not None:
         oracle = pd.read_csv(args.oracle, sep="\t", dtype={"subject": str, "vocab": str})

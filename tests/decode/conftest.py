@@ -30,7 +30,7 @@ def easy_subject(tmp_path_factory):
 
 @pytest.fixture(scope="session")
 def easy_features(easy_subject):
-    from e2h.eeg.features import build_features
+    from e2h.decode.features import build_features
 
     cfg = easy_subject["config"]
     return build_features(easy_subject["raw"], easy_subject["events"], cfg["features"],

@@ -9,8 +9,6 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
-from e2h.synth.oracle import top_k_accuracy
-
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -18,6 +16,13 @@ __all__ = ["top_k_accuracy", "probability_matrix", "summarize", "confusion_table
            "confusion_figure", "plot_confusion", "plot_learning_curves", "accuracy_table"]
 
 PROBA_PREFIX = "p_"
+
+
+def top_k_accuracy(proba: np.ndarray, y: np.ndarray, k: int) -> float:
+    """Share of rows whose true class index ``y`` is among the ``k`` largest probabilities."""
+    k = min(k, proba.shape[1])
+    top = np.argsort(-proba, axis=1)[:, :k]
+    return float(np.mean(np.any(top == y[:, None], axis=1)))
 
 
 def probability_matrix(predictions: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, list[str]]:
@@ -29,13 +34,43 @@ def probability_matrix(predictions: pd.DataFrame) -> tuple[np.ndarray, np.ndarra
     return predictions[columns].to_numpy(float), y, keywords
 
 
+def binomial_p_value(n_correct: int, n_trials: int, chance: float) -> float:
+    """One-sided exact binomial p-value of ``n_correct`` hits in ``n_trials`` when each trial
+    is a hit with probability ``chance``: how likely a decoder at chance scores this well."""
+    from scipy.stats import binomtest
+
+    return float(binomtest(int(n_correct), int(n_trials), float(chance),
+                           alternative="greater").pvalue)
+
+
 def summarize(predictions: pd.DataFrame) -> dict[str, float]:
-    """top1, top3 (held-out), n_trials, n_classes, chance levels for balanced classes."""
+    """top1, top3 (held-out), n_trials, n_classes, chance levels for balanced classes, and
+    ``p_top1``: the binomial p-value of the held-out top-1 against the larger of 1/K and the
+    majority-class share (what always guessing the commonest keyword would score)."""
     proba, y, keywords = probability_matrix(predictions)
     k = len(keywords)
-    return {"top1": top_k_accuracy(proba, y, 1), "top3": top_k_accuracy(proba, y, 3),
+    top1 = top_k_accuracy(proba, y, 1)
+    majority = float(np.bincount(y, minlength=k).max() / max(len(y), 1))
+    return {"top1": top1, "top3": top_k_accuracy(proba, y, 3),
             "n_trials": int(len(y)), "n_classes": k, "n_folds": int(predictions["fold"].nunique()),
-            "chance_top1": 1.0 / k, "chance_top3": min(3, k) / k}
+            "chance_top1": 1.0 / k, "chance_top3": min(3, k) / k, "majority_top1": majority,
+            "p_top1": binomial_p_value(round(top1 * len(y)), len(y), max(1.0 / k, majority))}
+
+
+def shows_top3(n_classes: int) -> bool:
+    """Top-3 says something only with more than 3 classes (with ≤ 3 it is 100 % for anyone)."""
+    return int(n_classes) > 3
+
+
+def vocab_labels(n_classes: Mapping[str, int]) -> dict[str, str]:
+    """Vocabulary code ("6"/"24") → its name by real size ("6 words", or "2 words" on a
+    2-class recording); when both have the same size, ", subset6" / ", all words" tell them
+    apart."""
+    labels = {v: f"{int(n)} words" for v, n in n_classes.items()}
+    if len(set(labels.values())) < len(labels):
+        labels = {v: f"{label}, {'subset6' if v == '6' else 'all words'}"
+                  for v, label in labels.items()}
+    return labels
 
 
 def confusion_table(predictions: pd.DataFrame) -> pd.DataFrame:
@@ -94,24 +129,25 @@ def plot_learning_curves(history: Mapping[str, Sequence[float]], path: Path | st
     plt.close(fig)
 
 
-ROW_LABELS = {("6", "top1"): "Accuracy@Top-1 (6 words)", ("6", "top3"): "Accuracy@Top-3 (6 words)",
-              ("24", "top1"): "Accuracy@Top-1 (24 words)",
-              ("24", "top3"): "Accuracy@Top-3 (24 words)"}
-
-
 def accuracy_table(scores: pd.DataFrame, oracle: pd.DataFrame | None = None) -> pd.DataFrame:
     """The paper's layout: one block of rows per decoder, subjects as columns, then mean and sd.
 
-    scores: columns decoder, subject, vocab ("6"/"24"), top1, top3. oracle (optional): columns
-    subject, vocab, top1, top3 (oracle_accuracy.tsv), added as the block ``oracle``.
+    scores: columns decoder, subject, vocab ("6"/"24"), top1, top3, n_classes. oracle
+    (optional): columns subject, vocab, top1, top3 (oracle_accuracy.tsv), added as the block
+    ``oracle``. Rows name a vocabulary by its real size (:func:`vocab_labels`), and top-3 rows
+    are left out for vocabularies of at most 3 classes (:func:`shows_top3`).
     """
+    n_classes = scores.astype({"vocab": str}).groupby("vocab")["n_classes"].max()
+    labels = vocab_labels(n_classes.to_dict())
     frames = [scores[["decoder", "subject", "vocab", "top1", "top3"]]]
     if oracle is not None:
         frames.append(oracle.assign(decoder="oracle")[["decoder", "subject", "vocab", "top1",
                                                        "top3"]])
     long = pd.concat(frames, ignore_index=True).astype({"subject": str, "vocab": str})
+    long = long[long["vocab"].isin(labels)]
     long = long.melt(id_vars=["decoder", "subject", "vocab"], value_vars=["top1", "top3"],
                      var_name="metric", value_name="accuracy")
+    long = long[(long["metric"] == "top1") | long["vocab"].map(n_classes).map(shows_top3)]
     wide = long.pivot_table(index=["decoder", "vocab", "metric"], columns="subject",
                             values="accuracy", aggfunc="first")
     subjects = sorted(wide.columns)
@@ -120,7 +156,7 @@ def accuracy_table(scores: pd.DataFrame, oracle: pd.DataFrame | None = None) -> 
     wide["mean"] = wide.mean(axis=1)
     wide["sd"] = wide[[f"sub-{s}" for s in subjects]].std(axis=1, ddof=1)
     wide = wide.reset_index()
-    wide.insert(1, "row", [ROW_LABELS.get((v, m), f"Accuracy@{m} ({v} words)")
+    wide.insert(1, "row", [f"Accuracy@Top-{m[-1]} ({labels[v]})"
                            for v, m in zip(wide["vocab"], wide["metric"], strict=True)])
     order = {d: i for i, d in enumerate(dict.fromkeys(list(scores["decoder"]) + ["oracle"]))}
     wide["_d"] = wide["decoder"].map(order)

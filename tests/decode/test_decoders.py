@@ -11,11 +11,11 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from e2h.eeg import train as T
-from e2h.eeg.baselines import EEGNet
-from e2h.eeg.conformer import BandConformer
-from e2h.eeg.features import FeatureSet, morlet_power_fft, morlet_power_pywt
-from e2h.eeg.splits import make_folds
+from e2h.decode import train as T
+from e2h.decode.baselines import EEGNet
+from e2h.decode.conformer import BandConformer
+from e2h.decode.features import FeatureSet, morlet_power_fft, morlet_power_pywt
+from e2h.decode.splits import make_folds
 
 
 @pytest.mark.parametrize("n_times", [None, 3])
@@ -54,7 +54,7 @@ def test_covariance_conformer_shapes_and_overfit():
 
 
 def test_inference_from_coefficients_equals_the_covariance_path():
-    from e2h.eeg.features import CovarianceWhitener, band_covariances
+    from e2h.decode.features import CovarianceWhitener, band_covariances
 
     rng = np.random.default_rng(0)
     analytic = (rng.standard_normal((3, 6, 4, 50)) + 1j * rng.standard_normal((3, 6, 4, 50)))
@@ -72,7 +72,7 @@ def test_inference_from_coefficients_equals_the_covariance_path():
 
 
 def test_whitener_seeds_the_filters_with_the_task_direction():
-    from e2h.eeg.features import CovarianceWhitener
+    from e2h.decode.features import CovarianceWhitener
 
     rng = np.random.default_rng(0)
     n, mixing = 6, rng.standard_normal((6, 6))
@@ -90,7 +90,7 @@ def test_whitener_seeds_the_filters_with_the_task_direction():
 
 
 def test_packed_covariances_round_trip():
-    from e2h.eeg.features import pack_upper, unpack_upper
+    from e2h.decode.features import pack_upper, unpack_upper
 
     a = np.random.default_rng(0).standard_normal((3, 2, 5, 5)).astype(np.float32)
     sym = a + np.swapaxes(a, -1, -2)
@@ -194,7 +194,7 @@ def test_features_follow_the_contract(easy_features, easy_subject, tmp_path):
 
 
 def test_time_binned_features_have_a_time_axis(easy_subject):
-    from e2h.eeg.features import build_features
+    from e2h.decode.features import build_features
 
     cfg = easy_subject["config"]
     fs = build_features(easy_subject["raw"], easy_subject["events"].iloc[:10],
@@ -268,7 +268,7 @@ def test_every_trial_is_predicted_once_by_a_model_that_never_saw_it(easy_feature
 
 
 def test_a_decoder_beats_chance_on_an_easy_subject(easy_features, easy_subject):
-    from e2h.eeg.metrics import summarize
+    from e2h.decode.metrics import summarize
 
     scores = summarize(T.cross_validate(easy_features, "wavelet_lda", "24",
                                         easy_subject["config"]))
@@ -288,16 +288,22 @@ def test_cli_features_decode_and_accuracy_table(easy_subject, tmp_path, mlflow_u
     npz = tmp_path / "sub-01" / "features.npz"
     assert main(["features", "--config-json", f"@{config_json}", "--raw", str(raw_path),
                  "--events", str(events_path), "--out", str(npz)]) == 0
-    out = tmp_path / "sub-01" / "vocab-6" / "wavelet_lda"
+    root = tmp_path / "sub-01" / "vocab-6"
     assert main(["decode", "--config-json", f"@{config_json}", "--features", str(npz),
-                 "--decoder", "wavelet_lda", "--vocab", "6", "--out-dir", str(out)]) == 0
-    for name in ("model.pt", "predictions.tsv", "metrics.json", "confusion.tsv",
-                 "confusion.png", "learning_curves.png"):
-        assert (out / name).is_file(), name
+                 "--decoders", "wavelet_lda", "chance", "--vocab", "6",
+                 "--out-root", str(root)]) == 0
+    out = root / "wavelet_lda"
+    for decoder in ("wavelet_lda", "chance"):  # one job, a folder per decoder
+        for name in ("model.pt", "predictions.tsv", "metrics.json", "confusion.tsv",
+                     "confusion.png", "learning_curves.png"):
+            assert (root / decoder / name).is_file(), (decoder, name)
     state = torch.load(out / "model.pt", weights_only=True)
     assert any(k.endswith("coef_") for k in state)
     metrics = json.loads((out / "metrics.json").read_text())
     assert metrics["subject"] == "01" and metrics["n_classes"] == 6
+    assert metrics["p_top1"] < 0.05  # the easy subject is decodable
+    chance = json.loads((root / "chance" / "metrics.json").read_text())
+    assert chance["p_top1"] > metrics["p_top1"]
     oracle = tmp_path / "oracle.tsv"
     pd.DataFrame({"subject": ["01"], "vocab": ["6"], "top1": [0.9], "top3": [1.0]}).to_csv(
         oracle, sep="\t", index=False)
@@ -324,5 +330,6 @@ def test_decode_rejects_an_unknown_decoder(easy_features, tmp_path, easy_subject
     npz = tmp_path / "features.npz"
     easy_features.save(npz)
     assert main(["decode", "--config-json", json.dumps(easy_subject["config"]), "--features",
-                 str(npz), "--decoder", "nope", "--vocab", "6", "--out-dir",
+                 str(npz), "--decoders", "chance", "nope", "--vocab", "6", "--out-root",
                  str(tmp_path / "o")]) == 2
+    assert not (tmp_path / "o").exists()  # refused before any decoder ran

@@ -28,18 +28,18 @@ import pandas as pd
 import torch
 from torch import nn
 
-from e2h.eeg.baselines import ChancePrior, EEGNet, fbcsp_lda, wavelet_lda
-from e2h.eeg.conformer import BandConformer
-from e2h.eeg.features import ChannelBandStandardizer, CovarianceWhitener, FeatureSet
-from e2h.eeg.metrics import PROBA_PREFIX
-from e2h.eeg.splits import Fold, make_folds, split_kind
+from e2h.decode.baselines import ChancePrior, EEGNet, fbcsp_lda, mne_csp_lda, wavelet_lda
+from e2h.decode.conformer import BandConformer
+from e2h.decode.features import ChannelBandStandardizer, CovarianceWhitener, FeatureSet
+from e2h.decode.metrics import PROBA_PREFIX
+from e2h.decode.splits import Fold, make_folds, split_kind
 
 log = logging.getLogger(__name__)
 
 DECODERS = ("conformer", "conformer_nossl", "conformer_power", "eegnet", "csp", "fbcsp",
-            "wavelet_lda", "chance")
+            "wavelet_lda", "mne_csp", "chance")
 NEURAL = ("conformer", "conformer_nossl", "conformer_power", "eegnet")
-USES_EPOCHS = ("eegnet", "csp", "fbcsp")
+USES_EPOCHS = ("eegnet", "csp", "fbcsp", "mne_csp")
 
 
 @dataclass
@@ -234,6 +234,8 @@ def build_sklearn(name: str, n_classes: int, sfreq: float, config: Mapping[str, 
         return fbcsp_lda(cfg["fbcsp"]["bands"], sfreq, cfg["fbcsp"]["n_components"])
     if name == "wavelet_lda":
         return wavelet_lda()
+    if name == "mne_csp":
+        return mne_csp_lda(cfg["mne_csp"]["band"], sfreq, cfg["mne_csp"]["n_components"])
     if name == "chance":
         return ChancePrior(n_classes, seed)
     raise ValueError(f"unknown decoder {name!r}; choose from {DECODERS}")

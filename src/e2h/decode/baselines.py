@@ -8,6 +8,8 @@
 * FBCSP + LDA: the same per band of a filter bank, features concatenated, shrinkage LDA.
 * wavelet LDA: shrinkage LDA on the standardised wavelet features (channels × bands flattened):
   the linear reference for what the Conformer adds.
+* mne_csp: the reference recipe of MNE's motor-imagery example, unchanged: band-pass, then
+  ``mne.decoding.CSP(n_components=4, reg=None, log=True, norm_trace=False)`` and a plain LDA.
 * chance: the training class prior (ties broken by seeded noise): top-k = k/K on balanced data.
 
 The sklearn-style decoders take (X, y) arrays and return probabilities; they are fitted on training
@@ -99,6 +101,18 @@ def fbcsp_lda(bands: Sequence[Sequence[float]], sfreq: float, n_components: int)
     return make_pipeline(FilterBankCSP([tuple(b) for b in bands], sfreq, n_components),
                          StandardScaler(),
                          LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto"))
+
+
+def mne_csp_lda(band: Sequence[float], sfreq: float, n_components: int):
+    """MNE's own CSP + LDA motor-imagery recipe (the reference ours must reach): BandPass →
+    CSP (no regularisation, log-variance) → LDA."""
+    from mne.decoding import CSP
+    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+    from sklearn.pipeline import make_pipeline
+
+    return make_pipeline(BandPass(tuple(band), sfreq),
+                         CSP(n_components=n_components, reg=None, log=True, norm_trace=False),
+                         LinearDiscriminantAnalysis())
 
 
 def wavelet_lda():

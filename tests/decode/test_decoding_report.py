@@ -10,7 +10,7 @@ from pathlib import Path
 import pandas as pd
 import pytest
 
-from e2h.eeg.decoding_report import (
+from e2h.decode.report import (
     CHANCE_ROW,
     ORACLE_ROW,
     DecoderResult,
@@ -46,12 +46,11 @@ def decoder_dirs(easy_subject, easy_features, tmp_path_factory):
     with pytest.MonkeyPatch.context() as mp:
         mp.delenv("MLFLOW_TRACKING_URI", raising=False)
         for vocab in ("6", "24"):
-            for decoder in DECODERS:
-                out = root / "sub-01" / f"vocab-{vocab}" / decoder
-                assert main(["decode", "--config-json", f"@{config_json}", "--features",
-                             str(npz), "--decoder", decoder, "--vocab", vocab, "--subject",
-                             "01", "--out-dir", str(out)]) == 0
-                dirs.append(out)
+            out_root = root / "sub-01" / f"vocab-{vocab}"
+            assert main(["decode", "--config-json", f"@{config_json}", "--features",
+                         str(npz), "--decoders", *DECODERS, "--vocab", vocab, "--subject",
+                         "01", "--out-root", str(out_root)]) == 0
+            dirs += [out_root / d for d in DECODERS]
     return {"dirs": dirs, "config_json": config_json, "root": root}
 
 
