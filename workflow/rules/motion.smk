@@ -56,9 +56,6 @@ for _batch, _clips in MOTION_BATCHES.items():
             [PATHS.motion_library_clip(c) for c in _clips],
         params:
             cfg=stage_config("vocabulary", "motion"),
-            kind=config["motion"]["source"].replace("synthetic", "amass"),
-            keywords=[MOTION_CLIPS[c].keyword for c in _clips],
-            names=_clips,
         log:
             f"logs/import_motion/{_batch}.log",
         benchmark:
@@ -69,8 +66,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            "e2h import-motion --config-json {params.cfg} --source {input} --kind {params.kind}"
-            " --keyword {params.keywords} --name {params.names} --out {output} > {log} 2>&1"
+            f"e2h import-motion --config-json {{params.cfg}} --batch {_batch} > {{log}} 2>&1"
 
     rule:
         name:
@@ -93,8 +89,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            "e2h retarget --config-json {params.cfg} --clip {input} --out {output.clips}"
-            " --metrics {output.metrics} --figure {output.figures} > {log} 2>&1"
+            f"e2h retarget --config-json {{params.cfg}} --batch {_batch} > {{log}} 2>&1"
 
 
 rule retarget_summary:

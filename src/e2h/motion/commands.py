@@ -12,6 +12,7 @@ from pathlib import Path
 
 from e2h.cli_args import add_config_argument
 from e2h.io_utils import atomic_path, write_json
+from e2h.workflow_paths import WorkflowPaths
 
 log = logging.getLogger(__name__)
 
@@ -28,25 +29,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out-dir", required=True, type=Path)
     p.set_defaults(func=run_synth_motion)
 
-    p = subparsers.add_parser("import-motion", help="AMASS npz or BVH → common motion clips "
-                              "(--source, --keyword, --name and --out pair up by position)")
+    p = subparsers.add_parser("import-motion", help="AMASS npz or BVH → common motion clips, "
+                              "one batch of the configured motion source")
     add_config_argument(p)
-    p.add_argument("--source", required=True, type=Path, nargs="+")
-    p.add_argument("--kind", required=True, choices=("amass", "bvh"))
-    p.add_argument("--keyword", required=True, nargs="+")
-    p.add_argument("--name", required=True, nargs="+")
-    p.add_argument("--out", required=True, type=Path, nargs="+")
+    p.add_argument("--batch", required=True,
+                   help="batch label (bNNN) of e2h.motion.sources.clip_batches")
     p.set_defaults(func=run_import_motion)
 
-    p = subparsers.add_parser("retarget", help="retarget human clips to the robot (--clip, --out, "
-                              "--metrics and --figure pair up by position)")
+    p = subparsers.add_parser("retarget", help="retarget one batch of human clips to the robot")
     add_config_argument(p)
-    p.add_argument("--clip", required=True, type=Path, nargs="+",
-                   help="common-format human clip npz")
-    p.add_argument("--out", required=True, type=Path, nargs="+", help="robot clip npz")
-    p.add_argument("--metrics", required=True, type=Path, nargs="+", help="metrics json")
-    p.add_argument("--figure", required=True, type=Path, nargs="+",
-                   help="human/robot figure strip png")
+    p.add_argument("--batch", required=True,
+                   help="batch label (bNNN) of e2h.motion.sources.clip_batches")
     p.set_defaults(func=run_retarget)
 
     p = subparsers.add_parser("retarget-summary", help="per-clip metrics → summary table")
@@ -66,30 +59,37 @@ def run_synth_motion(args: argparse.Namespace) -> int:
     return 0
 
 
-def _paired(args: argparse.Namespace, *names: str) -> list[tuple]:
-    """The per-clip argument lists zipped; E2HInputError when their lengths differ."""
+def _batch(config: dict, label: str) -> tuple[WorkflowPaths, dict, list[str]]:
+    """(paths, clip sources, the clip names of batch ``label``): the batching the DAG uses."""
     from e2h.errors import E2HInputError
+    from e2h.motion.sources import clip_batches, motion_clips
 
-    lists = [getattr(args, n) for n in names]
-    if len({len(v) for v in lists}) != 1:
-        counts = ", ".join(f"--{n} {len(v)}" for n, v in zip(names, lists, strict=True))
-        raise E2HInputError(lists[0][0], f"--{names[0]}", f"per-clip lists differ ({counts})")
-    return list(zip(*lists, strict=True))
+    paths = WorkflowPaths.from_config(config)
+    clips = motion_clips(config, paths.synth_motion_dir)
+    batches = clip_batches(clips, int(config["motion"]["batch_size"]))
+    if label not in batches:
+        raise E2HInputError(paths.motion_dir, "--batch",
+                            f"{label!r} is not a batch of this config ({', '.join(batches)})")
+    return paths, clips, batches[label]
 
 
 def run_import_motion(args: argparse.Namespace) -> int:
     from e2h.motion.io import read_amass, read_bvh, save_clip
 
     motion = args.config.get("motion") or {}
-    for source, keyword, name, out in _paired(args, "source", "keyword", "name", "out"):
-        if args.kind == "amass":
-            clip = read_amass(source, keyword=keyword, smpl_model_dir=motion.get("smpl_model_dir"))
+    paths, clips, names = _batch(args.config, args.batch)
+    for name in names:
+        source = clips[name]
+        if source.kind == "amass":
+            clip = read_amass(source.path, keyword=source.keyword,
+                              smpl_model_dir=motion.get("smpl_model_dir"))
         else:
-            clip = read_bvh(source, keyword=keyword, joint_map=motion.get("bvh_joint_map"),
+            clip = read_bvh(source.path, keyword=source.keyword,
+                            joint_map=motion.get("bvh_joint_map"),
                             stature_m=float(motion.get("bvh_stature_m", 1.55)),
                             up_axis=motion.get("bvh_up_axis", "y"))
         clip.name = name
-        save_clip(clip, out)
+        save_clip(clip, paths.motion_library_clip(name))
         log.info("%s: %d frames at %.0f fps (%s)", name, clip.n_frames, clip.fps, clip.source)
     return 0
 
@@ -100,8 +100,11 @@ def run_retarget(args: argparse.Namespace) -> int:
 
     settings = retarget_settings(args.config)
     robot = RobotKinematics.load(robot_spec_from_config(args.config))
-    for clip, out, metrics, figure in _paired(args, "clip", "out", "metrics", "figure"):
-        retarget_one(args.config, settings, robot, clip, out, metrics, figure)
+    paths, _, names = _batch(args.config, args.batch)
+    for name in names:
+        retarget_one(args.config, settings, robot, paths.motion_library_clip(name),
+                     paths.robot_clip(name), paths.retarget_metrics(name),
+                     paths.retarget_figure(name))
     return 0
 
 

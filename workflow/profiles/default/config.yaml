@@ -1,5 +1,6 @@
-# Local runs (picked up automatically as the workflow profile). Command-line flags win.
-printshellcmds: true
+# Local runs, picked up automatically as the workflow profile (snakemake looks for profiles/default
+# beside the Snakefile: profiles/ at the top level links here). Command-line flags win.
+printshellcmds: false   # the failed job's log, not its command, is what a user needs first
 rerun-incomplete: true
 keep-going: false
 show-failed-logs: true
