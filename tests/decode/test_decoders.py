@@ -333,3 +333,11 @@ def test_decode_rejects_an_unknown_decoder(easy_features, tmp_path, easy_subject
                  str(npz), "--decoders", "chance", "nope", "--vocab", "6", "--out-root",
                  str(tmp_path / "o")]) == 2
     assert not (tmp_path / "o").exists()  # refused before any decoder ran
+
+
+def test_feature_subset_cuts_every_per_trial_array(easy_features):
+    keep = easy_features.y < 3
+    part = easy_features.subset(keep)
+    assert len(part.y) == int(keep.sum()) == len(part.trial_id) == len(part.X)
+    assert part.epochs.shape[0] == part.cov.shape[0] == part.rest_cov.shape[0] == len(part.y)
+    assert part.keywords is easy_features.keywords  # per-recording fields are shared

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import subprocess
 import sys
 from pathlib import Path
@@ -135,13 +136,33 @@ def test_not_an_npz_is_a_clear_error(tmp_path):
 
 
 def test_cli_prints_one_line_for_a_malformed_bvh(tmp_path):
-    bad = tmp_path / "broken.bvh"
+    from e2h.config import load_config
+
+    bad = tmp_path / "bvh" / "broken.bvh"
+    bad.parent.mkdir()
     bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
+    (bad.parent / "INDEX.tsv").write_text("file\tkeyword\nbroken.bvh\twalking\n")
+    config = load_config(overrides={
+        "results_dir": str(tmp_path / "results"),
+        "vocabulary": {"words": ["walking", "strolling"], "subset6": ["walking", "strolling"],
+                       "motion": {"strolling": "walking"}},
+        "motion": {"source": "bvh", "bvh_root": str(bad.parent)}})
     result = subprocess.run(
-        [sys.executable, "-m", "e2h.cli", "import-motion", "--config-json", "{}", "--source",
-         str(bad), "--kind", "bvh", "--keyword", "walking", "--name", "x", "--out",
-         str(tmp_path / "out.npz")], capture_output=True, text=True, timeout=120)
+        [sys.executable, "-m", "e2h.cli", "import-motion", "--config-json", json.dumps(config),
+         "--batch", "b000"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "broken.bvh" in lines[0] and "OFFSET" in lines[0]
-    assert not (tmp_path / "out.npz").exists()
+    assert not (tmp_path / "results").exists()
+
+
+def test_cli_refuses_a_batch_the_config_does_not_have(tmp_path):
+    from e2h.config import load_config
+
+    config = load_config(overrides={"preset": "tiny", "results_dir": str(tmp_path / "r"),
+                                    "resources_dir": str(tmp_path / "res")})
+    result = subprocess.run(
+        [sys.executable, "-m", "e2h.cli", "retarget", "--config-json", json.dumps(config),
+         "--batch", "b007"], capture_output=True, text=True, timeout=120)
+    assert result.returncode == 2
+    assert "--batch: 'b007' is not a batch of this config (b000)" in result.stderr

@@ -28,6 +28,7 @@ inside each cross-validation fold.
 
 from __future__ import annotations
 
+import dataclasses
 import logging
 import math
 import time
@@ -72,6 +73,13 @@ class FeatureSet:
     epochs_sfreq: float = float("nan")
     cov: np.ndarray | None = None
     rest_cov: np.ndarray | None = None
+
+    def subset(self, keep: np.ndarray) -> FeatureSet:
+        """The trials selected by ``keep`` (boolean mask or indices), every per-trial array cut."""
+        per_trial = {name: getattr(self, name)[keep]
+                     for name in ("X", "y", "trial_id", "session", "epochs", "cov", "rest_cov")
+                     if getattr(self, name) is not None}
+        return dataclasses.replace(self, **per_trial)
 
     def save(self, path: Path | str) -> None:
         """Write the npz (``path`` should be a temporary path; see io_utils.atomic_path)."""
