@@ -58,8 +58,8 @@ def make_recording(workdir: Path, snr_db: float, repetitions: int) -> Path:
     done = subprocess.run(cmd, capture_output=True, text=True)
     if done.returncode != 0:
         raise RuntimeError(f"recording {folder.name} failed:\n{done.stderr[-3000:]}")
-    print(f"{folder.name}: recording + preprocessing + features {time.perf_counter() - started:.0f} s",
-          flush=True)
+    seconds = time.perf_counter() - started
+    print(f"{folder.name}: recording + preprocessing + features {seconds:.0f} s", flush=True)
     return folder
 
 
@@ -80,12 +80,12 @@ def score_cell(folder: Path, snr_db: float, repetitions: int, max_repetitions: i
                decoders: tuple[str, ...]) -> list[dict]:
     """Cross-validated top-1 of every decoder and both ceilings on one (SNR, R) cell."""
     import torch
+    from known_topography_ceiling import band_covariances, matched_filter_top1
 
     from e2h.config import load_config
     from e2h.decode.features import FeatureSet
     from e2h.decode.metrics import summarize
     from e2h.decode.train import run_cross_validation
-    from known_topography_ceiling import band_covariances, matched_filter_top1
 
     torch.set_num_threads(1)
     config = load_config(overrides=recording_config(snr_db, max_repetitions))
