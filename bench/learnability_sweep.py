@@ -108,7 +108,7 @@ def score_cell(folder: Path, snr_db: float, repetitions: int, max_repetitions: i
         classes, y = np.unique(names[keep], return_inverse=True)
         topo = topographies[[keywords.index(k) for k in classes]]
         row = {"snr_db": snr_db, "repetitions": repetitions, "vocab": vocab,
-               "trials": int(keep.sum()), "chance_top1": 1 / len(classes),
+               "trials": int(keep.sum()), "chance_level": 1 / len(classes),
                "oracle_top1": float(oracle.loc[oracle["vocab"] == vocab, "top1"].iloc[0]),
                "known_topo_top1": matched_filter_top1(cov[keep], topo, y,
                                                       features.session[keep], "auto",
@@ -131,7 +131,7 @@ def plot(table: pd.DataFrame, path: Path) -> None:
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    fig, axes = plt.subplots(1, 2, figsize=(11, 4.2))
+    fig, axes = plt.subplots(1, 2, figsize=(11, 5.2))
     colours = plt.rcParams["axes.prop_cycle"].by_key()["color"]
     for ax, vocab in zip(axes, ("6", "24"), strict=True):
         part = table[table["vocab"] == vocab]
@@ -143,15 +143,16 @@ def plot(table: pd.DataFrame, path: Path) -> None:
                     alpha=0.6, label=f"{snr:+.0f} dB best baseline")
             ax.plot(rows["repetitions"], rows["known_topo_top1"], ":", color=colour,
                     label=f"{snr:+.0f} dB known topographies")
-        ax.axhline(part["chance_top1"].iloc[0], color="grey", lw=1, label="chance")
+        ax.axhline(part["chance_level"].iloc[0], color="grey", lw=1, label="chance")
         ax.set_title(f"{vocab} words, one subject, 2 sessions")
         ax.set_xlabel("repetitions per word")
         ax.set_ylabel("held-out top-1")
         ax.set_xticks(sorted(part["repetitions"].unique()))
         ax.set_ylim(0, 1.02)
         ax.grid(alpha=0.3)
-    axes[1].legend(fontsize=6.5, loc="upper left", ncol=2)
-    fig.tight_layout()
+    handles, labels = axes[0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=5, fontsize=7, frameon=False)
+    fig.tight_layout(rect=(0, 0.14, 1, 1))
     fig.savefig(path, dpi=110)
     plt.close(fig)
 
@@ -163,7 +164,13 @@ def main() -> None:
     parser.add_argument("--repetitions", type=int, nargs="+", default=[10, 20, 40])
     parser.add_argument("--jobs", type=int, default=2, help="processes in parallel")
     parser.add_argument("--fbcsp", action="store_true", help="also run fbcsp (slow)")
+    parser.add_argument("--replot", action="store_true",
+                        help="only redraw learnability.png from an existing learnability.tsv")
     args = parser.parse_args()
+    if args.replot:
+        table = pd.read_csv(args.workdir / "learnability.tsv", sep="\t", dtype={"vocab": str})
+        plot(table, args.workdir / "learnability.png")
+        return
     decoders = ("conformer", "csp", "wavelet_lda", *(("fbcsp",) if args.fbcsp else ()),
                 "chance")
     baselines = [d for d in decoders if d not in ("conformer", "chance")]
@@ -180,7 +187,7 @@ def main() -> None:
     table["conformer_over_known_topo"] = table["conformer_top1"] / table["known_topo_top1"]
     table.to_csv(args.workdir / "learnability.tsv", sep="\t", index=False, float_format="%.4f")
     plot(table, args.workdir / "learnability.png")
-    shown = ["snr_db", "repetitions", "vocab", "trials", "chance_top1", "oracle_top1",
+    shown = ["snr_db", "repetitions", "vocab", "trials", "chance_level", "oracle_top1",
              "known_topo_top1", "conformer_top1", "best_baseline", "best_baseline_top1"]
     print(table[shown].to_string(index=False, float_format=lambda v: f"{v:.3f}"))
 

@@ -8,6 +8,11 @@ synth:
     n_channels: 64
     sfreq: 250.0
     oracle_folds: 5
+    # A learnable default (bench/learnability_sweep.py, docs/learnability.png): with 20 cues
+    # per word the Conformer reaches ~90 % of what known topographies allow at -15 dB, half of
+    # it at -20 dB, and nothing at the paper-like -25..-31 dB (the paper preset keeps those).
+    signal:
+      snr_db_range: [-16.0, -14.0]
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
 motion:
   synth:
@@ -25,5 +30,7 @@ preprocess:
 features:
   n_bands: 8
 decoder:
+  # The SSL ablation (conformer_nossl) runs in the paper preset or by config, not here.
+  decoders: [conformer, eegnet, csp, fbcsp, wavelet_lda, chance]
   conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}

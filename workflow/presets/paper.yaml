@@ -9,6 +9,8 @@ synth:
     sfreq: 1000.0
     oracle_folds: 5
     save_clean: false
+    signal:
+      snr_db_range: [-31.0, -24.0]   # paper-like: the oracle near the paper's accuracies
 # Motion: 8 clips per keyword (192), 6 s each, 8 IK iterations per frame.
 motion:
   synth:
@@ -25,6 +27,7 @@ preprocess:
 features:
   n_bands: 16
 decoder:
+  decoders: [conformer, conformer_nossl, conformer_power, eegnet, csp, fbcsp, wavelet_lda, chance]
   conformer: {d_model: 512, n_heads: 8, ffn_dim: 1024, n_blocks: 2, alpha: 0.5, beta: 0.5}
   train: {lr: 1.0e-4, weight_decay: 0.05, warmup_steps: 500, final_lr: 1.0e-6, batch_size: 256,
           epochs: 100}
