@@ -41,10 +41,13 @@ def test_tiny_workflow_outputs(tiny_run):
     for decoder in load_config(overrides={"preset": "tiny"})["decoder"]["decoders"]:
         assert (tiny_run / f"results/eeg/sub-02/vocab-24/{decoder}/metrics.json").is_file()
     assert (tiny_run / "logs/decode/sub-02_vocab-24.log").is_file()
-    # the motion stage: 6 clips retargeted in one batch
+    # the motion stage: 6 clips in two batches (4 + 2), each clip by the job of its batch
     summary = pd.read_csv(tiny_run / "results/motion/retarget_summary.tsv", sep="\t")
-    assert len(summary) == 6
-    assert (tiny_run / "logs/retarget/b000.log").is_file()
+    assert sorted(summary["clip"]) == sorted(f"{k}_00" for k in (
+        "running", "jumping", "dancing", "battle", "cowboy", "walking"))
+    logged = {b: (tiny_run / f"logs/retarget/{b}.log").read_text() for b in ("b000", "b001")}
+    assert "battle_00" in logged["b000"] and "walking_00" in logged["b001"]
+    assert "walking_00" not in logged["b000"]
 
 
 def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):

@@ -44,7 +44,8 @@ rule synthesize_motion:
 
 
 # One import_motion_<batch> and one retarget_<batch> rule per batch of clips (outputs must be
-# known without wildcards, so the batches are rules of their own).
+# known without wildcards, so the batches are rules of their own). The batch label travels as
+# a param: a shell f-string would be evaluated again when the job runs, after the loop ended.
 for _batch, _clips in MOTION_BATCHES.items():
 
     rule:
@@ -56,6 +57,7 @@ for _batch, _clips in MOTION_BATCHES.items():
             [PATHS.motion_library_clip(c) for c in _clips],
         params:
             cfg=stage_config("vocabulary", "motion"),
+            batch=_batch,
         log:
             f"logs/import_motion/{_batch}.log",
         benchmark:
@@ -66,7 +68,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            f"e2h import-motion --config-json {{params.cfg}} --batch {_batch} > {{log}} 2>&1"
+            "e2h import-motion --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
 
     rule:
         name:
@@ -79,6 +81,7 @@ for _batch, _clips in MOTION_BATCHES.items():
             figures=[PATHS.retarget_figure(c) for c in _clips],
         params:
             cfg=stage_config("vocabulary", "motion", "robot"),
+            batch=_batch,
         log:
             f"logs/retarget/{_batch}.log",
         benchmark:
@@ -89,7 +92,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            f"e2h retarget --config-json {{params.cfg}} --batch {_batch} > {{log}} 2>&1"
+            "e2h retarget --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
 
 
 rule retarget_summary:
