@@ -6,6 +6,7 @@ include: "workflow/rules/data.smk"
 include: "workflow/rules/eeg.smk"
 include: "workflow/rules/decode.smk"
 include: "workflow/rules/motion.smk"
+include: "workflow/rules/control.smk"
 include: "workflow/rules/report.smk"
 
 

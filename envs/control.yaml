@@ -13,6 +13,7 @@ dependencies:
       - mujoco==4.0.1
       - gymnasium==1.4.0
       - stable-baselines3==2.9.2
+      - pin==4.1.0
       - numpy==2.4.6
       - scipy==1.17.1
       - pandas==3.1.2

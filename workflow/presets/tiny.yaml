@@ -29,3 +29,11 @@ decoder:
   conformer: {d_model: 32, n_heads: 4, ffn_dim: 64, n_blocks: 1, conv_kernel: 3}
   fbcsp: {bands: [[4.0, 8.0], [8.0, 13.0], [13.0, 30.0]], n_components: 4}
   train: {lr: 1.0e-3, warmup_steps: 10, final_lr: 1.0e-5, batch_size: 32, epochs: 20, patience: 5}
+# Control: seconds per rule (tests the path, trains nothing useful): 2 short PPO+AMP rollouts,
+# 2 feasibility passes, 1 eval episode per clip without randomisation, 1 s renders.
+control:
+  ppo: {total_timesteps: 512, n_envs: 2, n_steps: 128, batch_size: 128, n_epochs: 1, net_arch: [64, 64]}
+  amp: {hidden: [64, 64], batch_size: 128, epochs: 1}
+  feasibility: {passes: 2}
+  eval: {episodes: 1, randomize: false}
+  render: {width: 160, height: 120, fps: 10, max_seconds: 1.0}

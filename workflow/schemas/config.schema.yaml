@@ -572,3 +572,164 @@ properties:
         type: [array, "null"]
         items: {type: number}
         default: null
+
+  control:
+    description: >
+      Whole-body control (src/e2h/control): the Tien Kung MuJoCo env, rewards, AMP on SB3 PPO,
+      dynamically feasible references, the pinocchio physics check, evaluation and rendering.
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      policy:
+        description: >
+          train → the DAG trains the policies (rule train_policy); release → it evaluates the
+          release checkpoints in release_dir/{policy}/ (policy.zip + manifest.json), refused when
+          their robot or observation spec does not match this config.
+        type: string
+        enum: [train, release]
+        default: train
+      release_dir: {description: "Folder of release checkpoints; null → <resources_dir>/policies.", type: [string, "null"], default: null}
+      keywords:
+        description: Keywords the policies execute; null → vocabulary.subset6.
+        type: [array, "null"]
+        items: {type: string}
+        default: null
+      per_keyword: {description: "One policy per keyword (true) or one policy \"multi\" for all keywords (false).", type: boolean, default: false}
+      train_variations:
+        description: Clip variations ({keyword}_{k:02d}) the policies train on.
+        type: array
+        items: {type: integer, minimum: 0}
+        default: [0]
+      eval_variations:
+        description: Clip variations they are evaluated on (never trained on); none present → the training clips, marked seen.
+        type: array
+        items: {type: integer, minimum: 0}
+        default: [1]
+      env:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          sim_dt: {description: "MuJoCo time step, s.", type: number, exclusiveMinimum: 0, maximum: 0.02, default: 0.005}
+          decimation: {description: "Physics steps per policy step (policy rate 1/(sim_dt·decimation)).", type: integer, minimum: 1, default: 4}
+          action_mode: {description: "residual (PD targets = next reference frame + action_scale·a) or absolute (joint range mapped to [-1, 1]).", type: string, enum: [residual, absolute], default: residual}
+          action_scale: {description: "Residual target range per unit action, rad.", type: number, exclusiveMinimum: 0, default: 0.25}
+          ref_horizon:
+            description: Offsets (policy steps) of the reference frames in the observation.
+            type: array
+            items: {type: integer, minimum: 0}
+            minItems: 1
+            default: [1, 2, 5]
+          velocity_window: {description: "Policy steps averaged for the average root velocity observation.", type: integer, minimum: 1, default: 10}
+          fall_height_m: {description: "Fall when the root is below this height, m.", type: number, default: 0.55}
+          max_tilt_deg: {description: "Fall when the root tilts past this angle, degrees.", type: number, exclusiveMinimum: 0, default: 60.0}
+          max_root_error_m: {description: "Fall (early termination) when the root is this far from the reference root, m.", type: number, exclusiveMinimum: 0, default: 0.6}
+          max_episode_s: {description: "Truncate episodes after this many seconds.", type: number, exclusiveMinimum: 0, default: 10.0}
+          init_noise: {description: "Std of the joint position/velocity noise at reset (rad, rad/s).", type: number, minimum: 0, default: 0.02}
+          min_remaining_s: {description: "Reference-state initialisation leaves at least this much clip, s.", type: number, minimum: 0, default: 0.5}
+          random_start: {description: "Reference-state initialisation from random frames (training); false → frame 0.", type: boolean, default: true}
+      rewards:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          weights:
+            description: Weight of each reward term (joint_pos, joint_vel, keypoints, root, action_rate, joint_vel_reg, joint_acc, torque).
+            type: object
+            additionalProperties: {type: number}
+            default: {joint_pos: 0.30, joint_vel: 0.05, keypoints: 0.20, root: 0.15, action_rate: 0.05, joint_vel_reg: 0.02, joint_acc: 0.02, torque: 0.02}
+          scales:
+            description: k of each term exp(-k·error) (see src/e2h/control/rewards.py).
+            type: object
+            additionalProperties: {type: number, minimum: 0}
+            default: {joint_pos: 2.0, joint_vel: 0.02, keypoints: 10.0, root: 10.0, action_rate: 0.5, joint_vel_reg: 0.005, joint_acc: 1.0e-5, torque: 0.5}
+      amp:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          enabled: {description: "Add the AMP style reward (else plain PPO on the task reward).", type: boolean, default: true}
+          style_weight: {description: "Weight of max(0, 1 − ¼(D − 1)²) added to the task reward.", type: number, minimum: 0, default: 0.3}
+          hidden:
+            description: Discriminator hidden layer widths.
+            type: array
+            items: {type: integer, minimum: 1}
+            default: [256, 256]
+          learning_rate: {description: "Discriminator Adam learning rate.", type: number, exclusiveMinimum: 0, default: 1.0e-4}
+          weight_decay: {description: "Discriminator weight decay.", type: number, minimum: 0, default: 1.0e-4}
+          grad_penalty: {description: "λ_GP of the gradient penalty on expert samples.", type: number, minimum: 0, default: 5.0}
+          replay_size: {description: "Capacity of the policy-transition replay buffer.", type: integer, minimum: 1, default: 100000}
+          batch_size: {description: "Discriminator minibatch size.", type: integer, minimum: 1, default: 512}
+          epochs: {description: "Discriminator passes per rollout (in minibatches of the rollout's size).", type: integer, minimum: 0, default: 2}
+      ppo:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          total_timesteps: {description: "Environment steps of training (the compute budget).", type: integer, minimum: 1, default: 20000}
+          n_envs: {description: "Parallel envs.", type: integer, minimum: 1, default: 2}
+          vec_env: {description: "dummy (one process) or subproc (one process per env).", type: string, enum: [dummy, subproc], default: dummy}
+          n_steps: {description: "Rollout steps per env and update.", type: integer, minimum: 2, default: 512}
+          batch_size: {description: "PPO minibatch size.", type: integer, minimum: 2, default: 256}
+          n_epochs: {description: "PPO epochs per update.", type: integer, minimum: 1, default: 5}
+          learning_rate: {description: "PPO learning rate.", type: number, exclusiveMinimum: 0, default: 3.0e-4}
+          gamma: {description: "Discount.", type: number, minimum: 0, maximum: 1, default: 0.95}
+          gae_lambda: {description: "GAE λ.", type: number, minimum: 0, maximum: 1, default: 0.95}
+          clip_range: {description: "PPO clip range.", type: number, exclusiveMinimum: 0, default: 0.2}
+          ent_coef: {description: "Entropy coefficient.", type: number, minimum: 0, default: 0.0}
+          net_arch:
+            description: Hidden widths of the policy and value MLPs.
+            type: array
+            items: {type: integer, minimum: 1}
+            default: [256, 256]
+          log_std_init: {description: "Initial log std of the Gaussian policy.", type: number, default: -1.5}
+      randomization:
+        description: Sim-to-real hygiene (on in the paper preset).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          enabled: {description: "Randomise during training.", type: boolean, default: false}
+          friction: {description: "Friction scale range.", type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.7, 1.3]}
+          mass_scale: {description: "Link mass (and inertia) scale range.", type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.9, 1.1]}
+          motor_strength: {description: "Effort-limit scale range.", type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.9, 1.1]}
+          kp_scale: {description: "PD gain scale range.", type: array, items: {type: number, minimum: 0}, minItems: 2, maxItems: 2, default: [0.9, 1.1]}
+          obs_noise: {description: "Gaussian observation noise std.", type: number, minimum: 0, default: 0.01}
+          push_interval_s: {description: "Seconds between pushes (0 → none).", type: number, minimum: 0, default: 4.0}
+          push_velocity: {description: "Max horizontal root velocity kick of a push, m/s.", type: number, minimum: 0, default: 0.3}
+      feasibility:
+        description: PD tracking with an annealed root assist and iterative learning control (see src/e2h/control/feasibility.py).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          passes: {description: "Passes; the root assist scale falls linearly from 1 to 0 over them.", type: integer, minimum: 1, default: 4}
+          root_kp: {description: "Root assist position gain, N/m.", type: number, minimum: 0, default: 2000.0}
+          root_kd: {description: "Root assist velocity gain, N·s/m.", type: number, minimum: 0, default: 200.0}
+          rot_kp: {description: "Root assist orientation gain, N·m/rad.", type: number, minimum: 0, default: 400.0}
+          rot_kd: {description: "Root assist angular velocity gain, N·m·s/rad.", type: number, minimum: 0, default: 40.0}
+          ilc_gain: {description: "Joint target correction per pass (fraction of the tracking error).", type: number, minimum: 0, default: 0.5}
+          fall_margin_s: {description: "Frames this long before a fall are dropped from the expert data, s.", type: number, minimum: 0, default: 0.3}
+      physics_check:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          friction: {description: "Friction coefficient of the contact-cone check.", type: number, exclusiveMinimum: 0, default: 1.0}
+      eval:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          episodes: {description: "Episodes per clip and controller.", type: integer, minimum: 1, default: 2}
+          randomize: {description: "Evaluate with the randomisation settings on.", type: boolean, default: true}
+      render:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          width: {description: "Render width, px.", type: integer, minimum: 16, default: 320}
+          height: {description: "Render height, px.", type: integer, minimum: 16, default: 240}
+          fps: {description: "GIF frame rate.", type: integer, minimum: 1, maximum: 50, default: 25}
+          max_seconds: {description: "Longest render, s.", type: number, exclusiveMinimum: 0, default: 4.0}

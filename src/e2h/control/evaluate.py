@@ -1,0 +1,144 @@
+"""Evaluate controllers on reference clips: a policy, and the open-loop replay baseline.
+
+Every episode starts at the clip's first frame (no reference-state initialisation, no noise) and
+runs to the clip's end or a fall; randomisation follows ``eval.randomize``. Controllers:
+
+* ``open_loop`` — the baseline to beat: the clip's joint angles as the position servos' targets
+  (the residual env with a = 0), no policy and no root assist;
+* ``policy`` — a trained SB3 PPO policy (deterministic actions).
+
+Per episode: fall, survival time, joint RMSE (rad), keypoint error (cm, world positions, and
+relative to the root), the keypoint dynamic-time-warping distance (cm per aligned frame, so a
+policy that lags is not scored as one that does the wrong thing), action smoothness
+(mean ‖aₜ − aₜ₋₁‖), peak |τ| / effort limit, the discriminator's mean D on the executed
+transitions (when a discriminator is given). Rows are aggregated per keyword.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
+
+import numpy as np
+
+from e2h.control.env import TienKungEnv
+from e2h.control.reference import Reference
+from e2h.control.settings import _merge
+
+METRICS = ("fall", "survival_s", "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm",
+           "action_rate", "peak_torque_ratio", "disc_score")
+
+
+def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
+    """Mean per-step cost of the optimal DTW alignment of two (T, D) series (Euclidean cost)."""
+    a = a.reshape(len(a), -1)
+    b = b.reshape(len(b), -1)
+    if len(a) == 0 or len(b) == 0:
+        return float("nan")
+    cost = np.linalg.norm(a[:, None, :] - b[None, :, :], axis=-1)
+    n, m = cost.shape
+    acc = np.full((n + 1, m + 1), np.inf)
+    steps = np.zeros((n + 1, m + 1))
+    acc[0, 0] = 0.0
+    for i in range(1, n + 1):
+        for j in range(1, m + 1):
+            options = (acc[i - 1, j - 1], acc[i - 1, j], acc[i, j - 1])
+            k = int(np.argmin(options))
+            prev = ((i - 1, j - 1), (i - 1, j), (i, j - 1))[k]
+            acc[i, j] = cost[i - 1, j - 1] + options[k]
+            steps[i, j] = steps[prev] + 1
+    return float(acc[n, m] / steps[n, m])
+
+
+def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: int,
+                disc=None) -> dict[str, Any]:
+    obs, _ = env.reset(seed=seed, options={"clip": clip, "frame": 0, "init_noise": 0.0})
+    ref: Reference = env.ref
+    joint_err, kp_err, kp_local, actions, peak, amp = [], [], [], [], 0.0, []
+    kps_local = []
+    fell = False
+    steps = 0
+    while True:
+        action = act(obs)
+        obs, _, terminated, truncated, info = env.step(action)
+        steps += 1
+        joint_err.append(info["joint_err"])
+        kp_err.append(info["kp_err"])
+        kp_local.append(info["kp_err_local"])
+        actions.append(np.clip(np.asarray(action, float), -1, 1))
+        peak = max(peak, float(np.max(np.abs(info["torque"]) / env.effort)))
+        amp.append(info["amp_obs"])
+        data = env.data
+        kps_local.append(data.site_xpos[env.robot.keypoint_sites] - data.qpos[0:3])
+        if terminated or truncated:
+            fell = bool(terminated)
+            break
+    ref_local = ref.keypoints[1:steps + 1] - ref.qpos[1:steps + 1, None, 0:3]
+    acts = np.asarray(actions)
+    disc_score = float("nan")
+    if disc is not None:
+        import torch
+
+        with torch.no_grad():
+            disc_score = float(disc(torch.as_tensor(np.asarray(amp), dtype=torch.float32)).mean())
+    return {
+        "clip": ref.name, "keyword": ref.keyword, "fall": float(fell),
+        "survival_s": steps * env.dt, "clip_s": ref.duration,
+        "joint_err_rad": float(np.mean(joint_err)), "kp_err_cm": 100 * float(np.mean(kp_err)),
+        "kp_err_local_cm": 100 * float(np.mean(kp_local)),
+        "kp_dtw_cm": 100 * dtw_distance(np.asarray(kps_local), ref_local) / max(
+            1, len(env.robot.keypoint_sites)) ** 0.5,
+        "action_rate": float(np.mean(np.linalg.norm(np.diff(acts, axis=0), axis=1)))
+        if len(acts) > 1 else 0.0,
+        "peak_torque_ratio": peak, "disc_score": disc_score,
+    }
+
+
+def evaluate(references: Sequence[Reference], settings: Mapping[str, Any], spec, *,
+             policy=None, disc=None, episodes: int = 2, seed: int = 0,
+             randomize: bool = True) -> list[dict[str, Any]]:
+    """Rows (one per controller × clip × episode) for the open-loop baseline and the policy."""
+    rows = []
+    baseline_settings = _merge(settings, {"env": {"action_mode": "residual"}})
+    baseline = TienKungEnv(references=references, settings=baseline_settings, spec=spec,
+                           randomize=randomize, random_start=False)
+    zeros = np.zeros(baseline.action_space.shape, np.float32)
+    controllers = [("open_loop", baseline, lambda obs: zeros)]
+    if policy is not None:
+        env = TienKungEnv(references=references, settings=settings, spec=spec,
+                          randomize=randomize, random_start=False)
+        if policy.observation_space.shape != env.observation_space.shape:
+            raise ValueError(f"policy observation shape {policy.observation_space.shape} != "
+                             f"env {env.observation_space.shape}")
+        controllers.append(("policy", env,
+                            lambda obs: policy.predict(obs, deterministic=True)[0]))
+    for name, env, act in controllers:
+        for c in range(len(references)):
+            for e in range(int(episodes)):
+                row = run_episode(env, act, c, seed + 1000 * c + e,
+                                  disc=disc if name == "policy" else None)
+                rows.append({"controller": name, "episode": e} | row)
+        env.close()
+    return rows
+
+
+def per_keyword(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """Mean of each metric per (controller, keyword), plus an ``all`` row per controller."""
+    out = []
+    for controller in sorted({r["controller"] for r in rows}, key=lambda c: c != "open_loop"):
+        mine = [r for r in rows if r["controller"] == controller]
+        for keyword in sorted({r["keyword"] for r in mine}) + ["all"]:
+            sel = [r for r in mine if keyword == "all" or r["keyword"] == keyword]
+            row = {"controller": controller, "keyword": keyword, "episodes": len(sel)}
+            for m in METRICS:
+                values = np.array([r[m] for r in sel], float)
+                row["fall_rate" if m == "fall" else m] = (float(np.nanmean(values))
+                                                          if np.isfinite(values).any()
+                                                          else float("nan"))
+            out.append(row)
+    return out
+
+
+TABLE_COLUMNS = ("controller", "keyword", "episodes", "fall_rate", "survival_s",
+                 "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm", "action_rate",
+                 "peak_torque_ratio", "disc_score")

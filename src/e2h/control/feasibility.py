@@ -1,0 +1,180 @@
+"""Dynamically feasible references (the paper's PHC step, done with PD tracking).
+
+Each kinematic reference is executed in MuJoCo by the robot's own position servos (targets = the
+reference joint angles, torques clipped to the effort limits) in ``passes`` passes. In pass k a
+*root assist* — a PD wrench on the pelvis pulling it towards the reference root pose, the
+"hand of god" of residual-force methods — is scaled by α_k = 1 − k/(passes − 1), annealed to zero
+in the last pass, while an iterative-learning-control correction of the joint targets
+(targets += ``ilc_gain`` · (reference − executed)) is carried from pass to pass, so the joints
+learn to do what the assist did. The last pass has no assist: what it executes is physically
+produced by the robot, and is kept as the discriminator's expert data (or the plain unassisted
+replay, when that lasts longer: corrections learned under assist do not always transfer). A clip
+*survives* when the unassisted pass reaches the end without a fall; otherwise the executed
+trajectory is kept up to ``fall_margin_s`` before the fall (the lead-up to a fall is not expert
+behaviour), and dropped if shorter than 0.5 s.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import mujoco
+import numpy as np
+
+from e2h.control.reference import Reference, annotate
+from e2h.control.robot import SimRobot, foot_contacts, root_rotation
+from e2h.control.settings import DEFAULTS, _merge
+from e2h.io_utils import atomic_path
+
+MIN_KEEP_S = 0.5
+
+
+@dataclass
+class FeasibleResult:
+    reference: Reference
+    qpos: np.ndarray            # (T_kept, nq) executed, unassisted
+    qvel: np.ndarray
+    contacts: np.ndarray
+    survived: bool
+    metrics: dict[str, Any]
+
+
+def is_fall(data: mujoco.MjData, robot: SimRobot, ref_root: np.ndarray,
+            env_cfg: Mapping[str, Any]) -> bool:
+    rot = root_rotation(data, robot)
+    tilt = np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0)))
+    _, other = foot_contacts(data, robot)
+    return bool(data.qpos[2] < env_cfg["fall_height_m"] or tilt > env_cfg["max_tilt_deg"]
+                or other or np.linalg.norm(data.qpos[0:3] - ref_root) > env_cfg["max_root_error_m"])
+
+
+def execute(robot: SimRobot, ref: Reference, targets: np.ndarray, alpha: float,
+            cfg: Mapping[str, Any], env_cfg: Mapping[str, Any], decimation: int
+            ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None, float]:
+    """Run one pass; returns executed qpos, qvel, contacts, the fall frame (or None) and the
+    mean assist force (N)."""
+    model = robot.model
+    data = mujoco.MjData(model)
+    data.qpos[:] = ref.qpos[0]
+    data.qvel[:] = ref.qvel[0]
+    data.ctrl[robot.actuator_ids] = targets[0]
+    mujoco.mj_forward(model, data)
+    qs, vs, cs = [data.qpos.copy()], [data.qvel.copy()], [foot_contacts(data, robot)[0]]
+    forces = []
+    err = np.zeros(3)
+    for t in range(1, ref.n_frames):
+        data.ctrl[robot.actuator_ids] = np.clip(targets[t], robot.ctrl_low, robot.ctrl_high)
+        for _ in range(decimation):
+            if alpha > 0:
+                rot = root_rotation(data, robot)
+                force = alpha * (cfg["root_kp"] * (ref.qpos[t, 0:3] - data.qpos[0:3])
+                                 + cfg["root_kd"] * (ref.qvel[t, 0:3] - data.qvel[0:3]))
+                mujoco.mju_subQuat(err, ref.qpos[t, 3:7], data.qpos[3:7])   # in the body frame
+                torque = alpha * rot @ (cfg["rot_kp"] * err
+                                        + cfg["rot_kd"] * (ref.qvel[t, 3:6] - data.qvel[3:6]))
+                data.xfrc_applied[robot.root_body, 0:3] = force
+                data.xfrc_applied[robot.root_body, 3:6] = torque
+                forces.append(float(np.linalg.norm(force)))
+            mujoco.mj_step(model, data)
+        mujoco.mj_kinematics(model, data)
+        qs.append(data.qpos.copy())
+        vs.append(data.qvel.copy())
+        cs.append(foot_contacts(data, robot)[0])
+        if is_fall(data, robot, ref.qpos[t, 0:3], env_cfg):
+            return np.array(qs), np.array(vs), np.array(cs), t, _mean(forces)
+    return np.array(qs), np.array(vs), np.array(cs), None, _mean(forces)
+
+
+def _mean(values: list[float]) -> float:
+    return float(np.mean(values)) if values else 0.0
+
+
+def make_feasible(robot: SimRobot, ref: Reference, settings: Mapping[str, Any],
+                  decimation: int) -> FeasibleResult:
+    settings = _merge(DEFAULTS, settings)
+    cfg, env_cfg = settings["feasibility"], settings["env"]
+    passes = max(1, int(cfg["passes"]))
+    ref_q = ref.qpos[:, robot.joint_qpos]
+    targets = ref_q.copy()
+    pass_log = []
+    open_loop = execute(robot, ref, ref_q, 0.0, cfg, env_cfg, decimation)
+    for k in range(passes):
+        alpha = 1.0 - k / (passes - 1) if passes > 1 else 0.0
+        qs, vs, cs, fall, assist = execute(robot, ref, targets, alpha, cfg, env_cfg, decimation)
+        n = len(qs)
+        pass_log.append({"alpha": alpha, "fall_frame": fall, "survival_s": (n - 1) * ref.dt,
+                         "assist_force_n": assist})
+        if k < passes - 1:
+            targets[:n] += float(cfg["ilc_gain"]) * (ref_q[:n] - qs[:, robot.joint_qpos])
+    # ILC corrections learned under assist do not always transfer to the unassisted robot: keep
+    # whichever unassisted execution (plain replay or the last, corrected pass) lasts longer.
+    used = "ilc"
+    if open_loop[3] is None and fall is not None or (
+            fall is not None and open_loop[3] is not None and open_loop[3] > fall):
+        qs, vs, cs, fall = open_loop[0], open_loop[1], open_loop[2], open_loop[3]
+        used = "open_loop"
+    survived = fall is None
+    survival_s = (len(qs) - 1) * ref.dt
+    keep = len(qs) if survived else max(0, fall - int(round(cfg["fall_margin_s"] / ref.dt)))
+    if keep * ref.dt < MIN_KEEP_S:
+        keep = 0
+    qs, vs, cs = qs[:keep], vs[:keep], cs[:keep]
+    metrics = {"clip": ref.name, "keyword": ref.keyword, "n_frames": ref.n_frames,
+               "survived": survived, "survival_s": survival_s,
+               "open_loop_survival_s": (len(open_loop[0]) - 1) * ref.dt,
+               "open_loop_survived": open_loop[3] is None,
+               "kept_frames": keep, "kept_from": used, "kept_fraction": keep / ref.n_frames,
+               "assist_force_first_pass_n": pass_log[0]["assist_force_n"],
+               "passes": pass_log}
+    metrics |= departure(robot, ref, qs, vs)
+    return FeasibleResult(reference=ref, qpos=qs, qvel=vs, contacts=cs, survived=survived,
+                          metrics=metrics)
+
+
+def departure(robot: SimRobot, ref: Reference, qpos: np.ndarray, qvel: np.ndarray
+              ) -> dict[str, float]:
+    """How far an executed trajectory is from the kinematic reference over its frames."""
+    n = len(qpos)
+    if n == 0:
+        return {"joint_rmse_rad": float("nan"), "kp_err_cm": float("nan"),
+                "kp_err_local_cm": float("nan"), "root_drift_max_cm": float("nan")}
+    kps, _ = annotate(robot, qpos, qvel)
+    ref_kp = ref.keypoints[:n]
+    jq = robot.joint_qpos
+    local = (kps - qpos[:, None, 0:3]) - (ref_kp - ref.qpos[:n, None, 0:3])
+    return {
+        "joint_rmse_rad": float(np.sqrt(np.mean((qpos[:, jq] - ref.qpos[:n, jq]) ** 2))),
+        "kp_err_cm": 100 * float(np.mean(np.linalg.norm(kps - ref_kp, axis=-1))),
+        "kp_err_local_cm": 100 * float(np.mean(np.linalg.norm(local, axis=-1))),
+        "root_drift_max_cm": 100 * float(np.max(np.linalg.norm(
+            qpos[:, 0:3] - ref.qpos[:n, 0:3], axis=-1))),
+    }
+
+
+def save_feasible(result: FeasibleResult, path: Path | str, robot_name: str) -> None:
+    """The executed trajectory as a robot clip at the control rate (``source: feasible``)."""
+    ref = result.reference
+    with atomic_path(path) as tmp:
+        np.savez(tmp, qpos=result.qpos.reshape(-1, ref.qpos.shape[1]),
+                 qvel=result.qvel.reshape(-1, ref.qvel.shape[1]),
+                 contacts=result.contacts.reshape(-1, 2), fps=np.float64(1.0 / ref.dt),
+                 keyword=np.str_(ref.keyword), robot=np.str_(robot_name),
+                 name=np.str_(ref.name), source=np.str_("feasible"),
+                 survived=np.bool_(result.survived))
+
+
+def summarize(rows: list[Mapping[str, Any]]) -> dict[str, float]:
+    if not rows:
+        return {}
+    kept = [r for r in rows if r["kept_frames"] > 0]
+    return {
+        "n_clips": float(len(rows)),
+        "survival_fraction": float(np.mean([r["survived"] for r in rows])),
+        "open_loop_survival_fraction": float(np.mean([r["open_loop_survived"] for r in rows])),
+        "kept_fraction": float(np.mean([r["kept_fraction"] for r in rows])),
+        "joint_rmse_rad": float(np.mean([r["joint_rmse_rad"] for r in kept])) if kept else np.nan,
+        "kp_err_cm": float(np.mean([r["kp_err_cm"] for r in kept])) if kept else np.nan,
+    }

@@ -1,0 +1,167 @@
+# Whole-body control: physics check of the robot clips (pinocchio), dynamically feasible
+# references, AMP policies on SB3 PPO, evaluation against the open-loop replay baseline, renders.
+# control_targets() lists what `all` needs.
+
+from functools import partial
+
+from e2h.control import paths as cp
+
+CONTROL = config["control"]
+CONTROL_DIR = cp.control_dir(config)
+CONTROL_KEYWORDS = cp.control_keywords(config)
+POLICIES = cp.policies(config)
+TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
+    config, {c: s for c, s in MOTION_CLIPS.items() if s.keyword in CONTROL_KEYWORDS}
+)
+CONTROL_CLIPS = sorted({c for v in list(TRAIN_CLIPS.values()) + list(EVAL_CLIPS.values()) for c in v})
+FEASIBLE_CLIPS = sorted({c for v in TRAIN_CLIPS.values() for c in v})
+POLICY_SOURCE = (
+    {p: cp.release_dir(config) / p for p in POLICIES}
+    if CONTROL["policy"] == "release"
+    else {p: CONTROL_DIR / p for p in POLICIES}
+)
+
+
+wildcard_constraints:
+    policy="[A-Za-z0-9_]+",
+    keyword="[A-Za-z0-9_]+",
+
+
+# Called by all_targets() in common.smk (a partial, not a def: snakemake --lint wants no
+# functions beside rules).
+control_targets = partial(
+    list,
+    [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "feasible_summary.tsv"]
+    + [CONTROL_DIR / p / "eval.tsv" for p in POLICIES]
+    + [CONTROL_DIR / p / "render" / f"{k}.gif" for p in POLICIES for k in POLICIES[p]],
+)
+
+
+rule check_references:
+    input:
+        [PATHS.robot_clip(c) for c in CONTROL_CLIPS],
+    output:
+        table=CONTROL_DIR / "physics_check.tsv",
+        json=CONTROL_DIR / "physics_check.json",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+    log:
+        "logs/control/check_references.log",
+    benchmark:
+        "benchmarks/control/check_references.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h check-references --config-json {params.cfg} --clips {input}"
+        " --out {output.table} --out-json {output.json} > {log} 2>&1"
+
+
+rule feasible_references:
+    input:
+        [PATHS.robot_clip(c) for c in FEASIBLE_CLIPS],
+    output:
+        clips=[CONTROL_DIR / "feasible" / f"{c}.npz" for c in FEASIBLE_CLIPS],
+        summary=CONTROL_DIR / "feasible_summary.tsv",
+        json=CONTROL_DIR / "feasible_summary.json",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+        out_dir=CONTROL_DIR / "feasible",
+    log:
+        "logs/control/feasible_references.log",
+    benchmark:
+        "benchmarks/control/feasible_references.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h feasible-references --config-json {params.cfg} --clips {input}"
+        " --out-dir {params.out_dir} --summary {output.summary} > {log} 2>&1"
+
+
+if CONTROL["policy"] == "train":
+
+    rule train_policy:
+        input:
+            clips=lambda wc: [PATHS.robot_clip(c) for c in TRAIN_CLIPS[wc.policy]],
+            expert=lambda wc: [CONTROL_DIR / "feasible" / f"{c}.npz" for c in TRAIN_CLIPS[wc.policy]],
+        output:
+            policy=CONTROL_DIR / "{policy}" / "policy.zip",
+            disc=CONTROL_DIR / "{policy}" / "discriminator.pt",
+            train=CONTROL_DIR / "{policy}" / "train.json",
+        params:
+            cfg=stage_config("vocabulary", "robot", "control"),
+            out_dir=lambda wc: CONTROL_DIR / wc.policy,
+        log:
+            "logs/control/train_policy/{policy}.log",
+        benchmark:
+            "benchmarks/control/train_policy/{policy}.tsv"
+        threads: 1
+        resources:
+            mem_mb=2000,
+        conda:
+            "../../envs/control.yaml"
+        shell:
+            "e2h train-policy --config-json {params.cfg} --name {wildcards.policy}"
+            " --clips {input.clips} --expert {input.expert} --out-dir {params.out_dir}"
+            " > {log} 2>&1"
+
+
+rule evaluate_policy:
+    input:
+        clips=lambda wc: [PATHS.robot_clip(c) for c in EVAL_CLIPS[wc.policy]],
+        policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
+    output:
+        json=CONTROL_DIR / "{policy}" / "eval.json",
+        table=CONTROL_DIR / "{policy}" / "eval.tsv",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+        policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
+        flags=lambda wc: " ".join(
+            (["--release"] if CONTROL["policy"] == "release" else [])
+            + (["--seen"] if EVAL_SEEN[wc.policy] else [])
+        ),
+    log:
+        "logs/control/evaluate_policy/{policy}.log",
+    benchmark:
+        "benchmarks/control/evaluate_policy/{policy}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h evaluate-policy --config-json {params.cfg} --name {wildcards.policy}"
+        " --clips {input.clips} --policy-dir {params.policy_dir} {params.flags}"
+        " --out {output.json} --table {output.table} > {log} 2>&1"
+
+
+rule render_policy:
+    input:
+        clip=lambda wc: PATHS.robot_clip(
+            cp.render_clip(EVAL_CLIPS[wc.policy], MOTION_CLIPS, wc.keyword)
+        ),
+        policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
+    output:
+        gif=CONTROL_DIR / "{policy}" / "render" / "{keyword}.gif",
+        strip=CONTROL_DIR / "{policy}" / "render" / "{keyword}.png",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+        policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
+    log:
+        "logs/control/render_policy/{policy}_{keyword}.log",
+    benchmark:
+        "benchmarks/control/render_policy/{policy}_{keyword}.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h render-policy --config-json {params.cfg} --name {wildcards.policy}"
+        " --clip {input.clip} --policy-dir {params.policy_dir} --out {output.gif}"
+        " --strip {output.strip} > {log} 2>&1"
