@@ -1,0 +1,90 @@
+"""Env throughput vs raw physics, and PPO+AMP training throughput vs plain PPO (one thread).
+
+1. raw ``mj_step`` of the same scene model at the same time step and decimation (policy-rate
+   steps/s of physics alone, PD targets held);
+2. ``TienKungEnv.step`` with zero residual actions (physics + observation + rewards + contacts +
+   AMP features);
+3. SB3 PPO on a DummyVecEnv of the env: plain, and :class:`e2h.control.amp.AMPPPO` (same PPO
+   settings), steps/s over ``--train-steps`` environment steps.
+
+    ./e2h-env python bench/env_throughput.py --clips results/motion/robot/walking_00.npz ...
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import mujoco  # noqa: E402
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+
+def raw_physics(model: mujoco.MjModel, qpos0: np.ndarray, decimation: int, steps: int) -> float:
+    data = mujoco.MjData(model)
+    data.qpos[:] = qpos0
+    data.ctrl[:] = qpos0[7:7 + model.nu]
+    mujoco.mj_forward(model, data)
+    start = time.perf_counter()
+    for _ in range(steps):
+        for _ in range(decimation):
+            mujoco.mj_step(model, data)
+    return steps / (time.perf_counter() - start)
+
+
+def env_steps(env, steps: int) -> float:
+    env.reset(seed=0)
+    zeros = np.zeros(env.action_space.shape, np.float32)
+    start = time.perf_counter()
+    for _ in range(steps):
+        _, _, terminated, truncated, _ = env.step(zeros)
+        if terminated or truncated:
+            env.reset()
+    return steps / (time.perf_counter() - start)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--clips", nargs="*", default=[])
+    parser.add_argument("--steps", type=int, default=3000)
+    parser.add_argument("--train-steps", type=int, default=4096)
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+
+    from e2h.control.env import TienKungEnv
+    from e2h.control.expert import expert_pairs
+    from e2h.control.settings import control_settings
+    from e2h.control.train import build_model, make_vec_env
+    from e2h.robot.spec import tienkung_lite
+
+    spec = tienkung_lite()
+    settings = control_settings({})
+    env = TienKungEnv(clip_paths=args.clips or None, settings=settings, random_start=False)
+    model = env.model
+    qpos0 = env.references[0].qpos[0]
+    raw = raw_physics(model, qpos0, env.decimation, args.steps)
+    stepped = env_steps(env, args.steps)
+    result = {"sim_dt": model.opt.timestep, "decimation": env.decimation,
+              "raw_mj_step_policy_steps_per_s": raw, "env_steps_per_s": stepped,
+              "env_fraction_of_raw": stepped / raw}
+    ppo = dict(settings["ppo"]) | {"n_steps": 512, "n_envs": 2}
+    settings = settings | {"ppo": ppo}
+    for name, expert in (("ppo", None), ("ppo_amp", expert_pairs(env.references))):
+        venv = make_vec_env(env.references, settings, spec, 2, seed=0)
+        algo = build_model(venv, settings, 0, expert)
+        start = time.perf_counter()
+        algo.learn(total_timesteps=args.train_steps)
+        result[f"{name}_train_steps_per_s"] = algo.num_timesteps / (time.perf_counter() - start)
+        venv.close()
+    result["amp_overhead"] = 1 - result["ppo_amp_train_steps_per_s"] / result[
+        "ppo_train_steps_per_s"]
+    print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in result.items()},
+                     indent=2))
+
+
+if __name__ == "__main__":
+    main()

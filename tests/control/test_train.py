@@ -1,0 +1,94 @@
+"""A tiny-budget PPO+AMP policy trains, saves (SB3 zip), loads and runs; feasibility; releases."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+from stable_baselines3 import PPO
+
+from e2h.control.env import TienKungEnv, observation_spec
+from e2h.control.evaluate import dtw_distance, evaluate, per_keyword
+from e2h.control.feasibility import make_feasible, save_feasible
+from e2h.control.reference import load_reference
+from e2h.control.release import check_release
+from e2h.control.robot import SimRobot
+from e2h.control.settings import control_settings
+from e2h.control.train import train_policy
+from e2h.errors import E2HInputError
+from e2h.robot.spec import tienkung_lite
+
+TINY = {"seed": 5, "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving"]},
+        "control": {"ppo": {"total_timesteps": 256, "n_envs": 2, "n_steps": 64,
+                            "batch_size": 64, "n_epochs": 1, "net_arch": [32, 32]},
+                    "amp": {"hidden": [32, 32], "batch_size": 64, "epochs": 1},
+                    "feasibility": {"passes": 2}}}
+
+
+def test_feasibility_keeps_an_executed_slow_motion(wave_clips, tmp_path):
+    sim = SimRobot.load(tienkung_lite(), 0.005)
+    ref = load_reference(wave_clips[0], sim, 0.02)
+    result = make_feasible(sim, ref, control_settings(TINY), 4)
+    assert result.survived and result.metrics["open_loop_survived"]
+    assert result.metrics["kept_frames"] == ref.n_frames
+    assert 0.0 < result.metrics["joint_rmse_rad"] < 0.1
+    assert [p["alpha"] for p in result.metrics["passes"]] == [1.0, 0.0]
+    save_feasible(result, tmp_path / "waving_00.npz", "tienkung_lite")
+    again = load_reference(tmp_path / "waving_00.npz", sim, 0.02)
+    np.testing.assert_allclose(again.qpos, result.qpos)
+
+
+def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
+    sim = SimRobot.load(tienkung_lite(), 0.005)
+    feasible = []
+    for clip in wave_clips:
+        result = make_feasible(sim, load_reference(clip, sim, 0.02), control_settings(TINY), 4)
+        feasible.append(tmp_path / f"feasible_{clip.name}")
+        save_feasible(result, feasible[-1], "tienkung_lite")
+    summary = train_policy(TINY, wave_clips, feasible, tmp_path / "policy")
+    assert summary["timesteps"] >= 256 and summary["amp"] and summary["expert_source"] == "feasible"
+    assert summary["amp_history"] and np.isfinite(summary["amp_history"][-1]["disc_loss"])
+    model = PPO.load(tmp_path / "policy" / "policy.zip", device="cpu")
+    env = TienKungEnv(clip_paths=wave_clips)
+    obs, _ = env.reset(seed=0)
+    action, _ = model.predict(obs, deterministic=True)
+    assert action.shape == (20,)
+    rows = evaluate(env.references, control_settings(TINY), tienkung_lite(), policy=model,
+                    episodes=1, seed=1, randomize=False)
+    table = per_keyword(rows)
+    assert {(r["controller"], r["keyword"]) for r in table} == {
+        (c, k) for c in ("open_loop", "policy") for k in ("waving", "clapping", "all")}
+    base = next(r for r in table if r["controller"] == "open_loop" and r["keyword"] == "all")
+    assert base["fall_rate"] == 0.0 and base["action_rate"] == 0.0
+    assert 0 < base["peak_torque_ratio"] < 1
+
+
+def test_dtw_forgives_lag_but_not_wrong_motion():
+    t = np.linspace(0, 2 * np.pi, 80)
+    ref = np.stack([np.sin(t), np.cos(t)], axis=1)
+    lagged = np.stack([np.sin(t - 0.4), np.cos(t - 0.4)], axis=1)
+    lagged[:10] = ref[0]
+    still = np.zeros_like(ref)                 # standing still while the reference circles
+    framewise = np.mean(np.linalg.norm(lagged - ref, axis=1))
+    assert dtw_distance(lagged, ref) < 0.3 * framewise
+    assert dtw_distance(still, ref) == pytest.approx(1.0)
+    assert dtw_distance(ref, ref) == 0.0
+
+
+def test_mismatched_release_is_refused(tmp_path):
+    spec = observation_spec(control_settings({}), "tienkung_lite", 20)
+    manifest = {"robot": "tienkung_lite", "obs_spec": spec, "command": "e2h train-policy",
+                "commit": "abc", "config_hash": "x", "timesteps": 1, "eval": []}
+    path = tmp_path / "manifest.json"
+    path.write_text(json.dumps(manifest))
+    assert check_release(path, "tienkung_lite", spec)["commit"] == "abc"
+    path.write_text(json.dumps(manifest | {"robot": "h1"}))
+    with pytest.raises(E2HInputError, match="manifest.json: robot: release is for 'h1'"):
+        check_release(path, "tienkung_lite", spec)
+    path.write_text(json.dumps(manifest | {"obs_spec": spec | {"ref_horizon": [1, 3]}}))
+    with pytest.raises(E2HInputError, match=r"obs_spec\.ref_horizon"):
+        check_release(path, "tienkung_lite", spec)
+    path.write_text(json.dumps({"robot": "tienkung_lite"}))
+    with pytest.raises(E2HInputError, match="obs_spec: missing"):
+        check_release(path, "tienkung_lite", spec)
