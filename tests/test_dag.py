@@ -27,6 +27,12 @@ def test_default_dag(tmp_path):
     # decoding: 3 subjects x 2 vocabularies x the configured decoders, one accuracy table
     assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
     assert counts["decode"] == 3 * 2 * 7
+    # control: one physics check, one feasibility job, one multi-keyword policy trained and
+    # evaluated, one render per 6-word keyword
+    assert {k: counts[k] for k in ("check_references", "feasible_references", "train_policy",
+                                   "evaluate_policy", "render_policy")} == {
+        "check_references": 1, "feasible_references": 1, "train_policy": 1,
+        "evaluate_policy": 1, "render_policy": 6}
 
 
 def test_tiny_dag_and_override_on_top_of_preset(tmp_path):
@@ -58,3 +64,13 @@ def test_real_bids_dag_has_no_synthesis(tmp_path, eegbci_root):
 def test_bad_config_fails_at_dag_build(tmp_path):
     with pytest.raises(WorkflowError, match=r"config key synth\.eeg\.n_subjects"):
         dry_run_jobs(tmp_path, {"synth": {"eeg": {"n_subjects": -1}}})
+
+
+def test_control_per_keyword_and_missing_release(tmp_path):
+    counts = rule_counts(dry_run_jobs(tmp_path, {"preset": "tiny",
+                                                 "control": {"per_keyword": True}}))
+    assert counts["train_policy"] == 6 and counts["evaluate_policy"] == 6
+    assert counts["render_policy"] == 6
+    with pytest.raises(WorkflowError, match=r"config key control\.policy: release"):
+        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"policy": "release",
+                                                              "release_dir": str(tmp_path)}})

@@ -21,6 +21,14 @@ POLICY_SOURCE = (
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
 
+if CONTROL["policy"] == "release":
+    _missing = [p / "manifest.json" for p in POLICY_SOURCE.values() if not (p / "manifest.json").is_file()]
+    if _missing:
+        raise WorkflowError(
+            f"config key control.policy: release, but there is no release checkpoint at "
+            f"{_missing[0]} (use control.policy: train, or point control.release_dir at releases)"
+        )
+
 
 wildcard_constraints:
     policy="[A-Za-z0-9_]+",

@@ -62,8 +62,9 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     add_config_argument(p)
     p.add_argument("--name", required=True)
     p.add_argument("--clips", required=True, type=Path, nargs="+")
-    p.add_argument("--policy-dir", required=True, type=Path,
-                   help="folder with policy.zip (+ discriminator.pt; manifest.json if a release)")
+    p.add_argument("--policy-dir", type=Path, default=None,
+                   help="folder with policy.zip (+ discriminator.pt; manifest.json if a release);"
+                        " omitted → only the open-loop replay baseline")
     p.add_argument("--release", action="store_true", help="policy-dir is a release: check its "
                    "manifest against the config")
     p.add_argument("--seen", action="store_true", help="the clips were used in training")
@@ -232,7 +233,8 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
 
     torch.set_num_threads(1)
     settings, spec, sim = _sim_robot(args.config)
-    model, disc, info = load_policy(args.policy_dir, args.config, args.release)
+    model, disc, info = (load_policy(args.policy_dir, args.config, args.release)
+                         if args.policy_dir else (None, None, {}))
     dt = sim.sim_dt * int(settings["env"]["decimation"])
     refs = load_references(args.clips, sim, dt)
     start = time.perf_counter()
