@@ -17,8 +17,10 @@
 * **Reset**: reference-state initialisation — a random clip, a random frame (leaving
   ``min_remaining_s``), the reference's qpos/qvel plus ``init_noise``; ``random_start=False``
   starts at frame 0 (evaluation).
-* **Termination** (fall): root below ``fall_height_m``, tilted past ``max_tilt_deg``, a non-foot
-  robot geom on the floor, or the root farther than ``max_root_error_m`` from the reference.
+* **Termination** (fall, :func:`is_fall`): root below ``fall_height_m`` (or 0.25 m below a
+  reference that is itself that low: crawling, sitting), tilted more than ``max_tilt_deg`` from the
+  reference orientation, a non-foot robot geom on the floor (unless the reference is low), or the
+  root farther than ``max_root_error_m`` from the reference.
   **Truncation**: the end of the clip or ``max_episode_s``.
 * **Info**: ``amp_obs`` (the AMP feature pair (s, s′) of the step, for :mod:`e2h.control.amp`),
   the reward terms, tracking errors and the actuator torques.
@@ -63,6 +65,26 @@ def stand_reference(robot: SimRobot, dt: float, seconds: float = 4.0) -> Referen
     keypoints, feats = annotate(robot, qpos, qvel)
     return Reference(name="stand", keyword="stand", dt=dt, qpos=qpos, qvel=qvel,
                      contacts=np.ones((n, 2), bool), keypoints=keypoints, amp=feats)
+
+
+def is_fall(data: mujoco.MjData, robot: SimRobot, ref_qpos: np.ndarray,
+            cfg: Mapping[str, Any], other_contact: bool | None = None) -> bool:
+    """Fall = the root below ``fall_height_m`` (unless the reference itself is that low: then
+    0.25 m below the reference), the base tilted more than ``max_tilt_deg`` away from the
+    reference's orientation, a non-foot contact with the floor (unless the reference is low too),
+    or the root farther than ``max_root_error_m`` from the reference root."""
+    rot = root_rotation(data, robot)
+    ref_rot = np.empty(9)
+    mujoco.mju_quat2Mat(ref_rot, ref_qpos[3:7])
+    up, ref_up = rot[:, 2], ref_rot.reshape(3, 3)[:, 2]
+    tilt = np.degrees(np.arccos(np.clip(up @ ref_up, -1.0, 1.0)))
+    floor = min(float(cfg["fall_height_m"]), float(ref_qpos[2]) - 0.25)
+    if other_contact is None:
+        _, other_contact = foot_contacts(data, robot)
+    low_reference = ref_qpos[2] < cfg["fall_height_m"]
+    return bool(data.qpos[2] < floor or tilt > cfg["max_tilt_deg"]
+                or (other_contact and not low_reference)
+                or np.linalg.norm(data.qpos[0:3] - ref_qpos[0:3]) > cfg["max_root_error_m"])
 
 
 def observation_dim(n_joints: int, horizon: Sequence[int]) -> int:
@@ -215,10 +237,8 @@ class TienKungEnv(gym.Env):
         reward = R.weighted_sum(terms, self.reward_cfg["weights"])
         self.contacts, other_contact = foot_contacts(data, robot)
         rot = root_rotation(data, robot)
-        tilt = np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0)))
         root_error = float(np.linalg.norm(root - ref.qpos[t, 0:3]))
-        fell = bool(root[2] < self.cfg["fall_height_m"] or tilt > self.cfg["max_tilt_deg"]
-                    or other_contact or root_error > self.cfg["max_root_error_m"])
+        fell = is_fall(data, robot, ref.qpos[t], self.cfg, other_contact)
         truncated = bool(not fell and (t >= ref.n_frames - 1 or self.steps >= self.max_steps))
         amp_now = amp_state(data, robot)
         info = {

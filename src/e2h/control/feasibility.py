@@ -24,6 +24,7 @@ from typing import Any
 import mujoco
 import numpy as np
 
+from e2h.control.env import is_fall
 from e2h.control.reference import Reference, annotate
 from e2h.control.robot import SimRobot, foot_contacts, root_rotation
 from e2h.control.settings import DEFAULTS, _merge
@@ -40,15 +41,6 @@ class FeasibleResult:
     contacts: np.ndarray
     survived: bool
     metrics: dict[str, Any]
-
-
-def is_fall(data: mujoco.MjData, robot: SimRobot, ref_root: np.ndarray,
-            env_cfg: Mapping[str, Any]) -> bool:
-    rot = root_rotation(data, robot)
-    tilt = np.degrees(np.arccos(np.clip(rot[2, 2], -1.0, 1.0)))
-    _, other = foot_contacts(data, robot)
-    return bool(data.qpos[2] < env_cfg["fall_height_m"] or tilt > env_cfg["max_tilt_deg"]
-                or other or np.linalg.norm(data.qpos[0:3] - ref_root) > env_cfg["max_root_error_m"])
 
 
 def execute(robot: SimRobot, ref: Reference, targets: np.ndarray, alpha: float,
@@ -83,7 +75,7 @@ def execute(robot: SimRobot, ref: Reference, targets: np.ndarray, alpha: float,
         qs.append(data.qpos.copy())
         vs.append(data.qvel.copy())
         cs.append(foot_contacts(data, robot)[0])
-        if is_fall(data, robot, ref.qpos[t, 0:3], env_cfg):
+        if is_fall(data, robot, ref.qpos[t], env_cfg):
             return np.array(qs), np.array(vs), np.array(cs), t, _mean(forces)
     return np.array(qs), np.array(vs), np.array(cs), None, _mean(forces)
 

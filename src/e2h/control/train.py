@@ -85,6 +85,11 @@ class CurveCallback(BaseCallback):
         self._lengths, self._returns = [], []
 
 
+def _n_frames(path: Path | str) -> int:
+    with np.load(path, allow_pickle=False) as npz:
+        return len(npz["qpos"]) if "qpos" in npz.files else 0
+
+
 def build_model(venv: VecEnv, settings: Mapping[str, Any], seed: int,
                 expert: np.ndarray | None):
     ppo = settings["ppo"]
@@ -120,8 +125,9 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
     expert = None
     expert_source = "none"
     if use_amp:
-        experts = [r for r in load_references(list(expert_paths), loader, dt)
-                   if r.n_frames >= 2] if expert_paths else []
+        # feasible clips whose robot fell within the first 0.5 s keep no frames: skip them
+        usable = [p for p in expert_paths if _n_frames(p) >= 3]
+        experts = load_references(usable, loader, dt) if usable else []
         expert_source = "feasible"
         if not experts:
             experts, expert_source = references, "kinematic (no feasible frames)"
