@@ -4,10 +4,16 @@
    steps/s of physics alone, PD targets held);
 2. ``TienKungEnv.step`` with zero residual actions (physics + observation + rewards + contacts +
    AMP features);
-3. SB3 PPO on a DummyVecEnv of the env: plain, and :class:`e2h.control.amp.AMPPPO` (same PPO
+3. two envs in SB3's DummyVecEnv (one process) vs SubprocVecEnv (two processes);
+4. SB3 PPO on a DummyVecEnv of the env: plain, and :class:`e2h.control.amp.AMPPPO` (same PPO
    settings), steps/s over ``--train-steps`` environment steps.
 
     ./e2h-env python bench/env_throughput.py --clips results/motion/robot/walking_00.npz ...
+
+Rates are per second of this process's CPU time (``time.process_time``), so they do not depend on
+how much of a shared, loaded machine the run gets (under ``nice -n 19`` beside busy jobs, wall
+time measures the scheduler, not the code); wall-time rates are printed beside them. The
+SubprocVecEnv rate is wall time only (its work happens in child processes).
 """
 
 from __future__ import annotations
@@ -24,27 +30,37 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 
-def raw_physics(model: mujoco.MjModel, qpos0: np.ndarray, decimation: int, steps: int) -> float:
+class Clock:
+    def __enter__(self):
+        self.cpu, self.wall = time.process_time(), time.perf_counter()
+        return self
+
+    def __exit__(self, *exc):
+        self.cpu = time.process_time() - self.cpu
+        self.wall = time.perf_counter() - self.wall
+
+
+def raw_physics(model: mujoco.MjModel, qpos0: np.ndarray, decimation: int, steps: int) -> Clock:
     data = mujoco.MjData(model)
     data.qpos[:] = qpos0
     data.ctrl[:] = qpos0[7:7 + model.nu]
     mujoco.mj_forward(model, data)
-    start = time.perf_counter()
-    for _ in range(steps):
-        for _ in range(decimation):
-            mujoco.mj_step(model, data)
-    return steps / (time.perf_counter() - start)
+    with Clock() as clock:
+        for _ in range(steps):
+            for _ in range(decimation):
+                mujoco.mj_step(model, data)
+    return clock
 
 
-def env_steps(env, steps: int) -> float:
+def env_steps(env, steps: int) -> Clock:
     env.reset(seed=0)
     zeros = np.zeros(env.action_space.shape, np.float32)
-    start = time.perf_counter()
-    for _ in range(steps):
-        _, _, terminated, truncated, _ = env.step(zeros)
-        if terminated or truncated:
-            env.reset()
-    return steps / (time.perf_counter() - start)
+    with Clock() as clock:
+        for _ in range(steps):
+            _, _, terminated, truncated, _ = env.step(zeros)
+            if terminated or truncated:
+                env.reset()
+    return clock
 
 
 def main() -> None:
@@ -69,19 +85,32 @@ def main() -> None:
     raw = raw_physics(model, qpos0, env.decimation, args.steps)
     stepped = env_steps(env, args.steps)
     result = {"sim_dt": model.opt.timestep, "decimation": env.decimation,
-              "raw_mj_step_policy_steps_per_s": raw, "env_steps_per_s": stepped,
-              "env_fraction_of_raw": stepped / raw}
+              "raw_mj_step_policy_steps_per_cpu_s": args.steps / raw.cpu,
+              "env_steps_per_cpu_s": args.steps / stepped.cpu,
+              "env_fraction_of_raw": raw.cpu / stepped.cpu,
+              "raw_wall_steps_per_s": args.steps / raw.wall,
+              "env_wall_steps_per_s": args.steps / stepped.wall}
+    for kind in ("dummy", "subproc"):
+        venv = make_vec_env(env.references, settings, spec, 2, seed=0, kind=kind)
+        venv.reset()
+        actions = np.zeros((2, *env.action_space.shape), np.float32)
+        with Clock() as clock:
+            for _ in range(args.steps // 2):
+                venv.step(actions)
+        result[f"vec_{kind}_2envs_wall_steps_per_s"] = args.steps / clock.wall
+        venv.close()
     ppo = dict(settings["ppo"]) | {"n_steps": 512, "n_envs": 2}
     settings = settings | {"ppo": ppo}
     for name, expert in (("ppo", None), ("ppo_amp", expert_pairs(env.references))):
         venv = make_vec_env(env.references, settings, spec, 2, seed=0)
         algo = build_model(venv, settings, 0, expert)
-        start = time.perf_counter()
-        algo.learn(total_timesteps=args.train_steps)
-        result[f"{name}_train_steps_per_s"] = algo.num_timesteps / (time.perf_counter() - start)
+        with Clock() as clock:
+            algo.learn(total_timesteps=args.train_steps)
+        result[f"{name}_train_steps_per_cpu_s"] = algo.num_timesteps / clock.cpu
+        result[f"{name}_train_wall_steps_per_s"] = algo.num_timesteps / clock.wall
         venv.close()
-    result["amp_overhead"] = 1 - result["ppo_amp_train_steps_per_s"] / result[
-        "ppo_train_steps_per_s"]
+    result["amp_overhead_cpu"] = 1 - result["ppo_amp_train_steps_per_cpu_s"] / result[
+        "ppo_train_steps_per_cpu_s"]
     print(json.dumps({k: round(v, 4) if isinstance(v, float) else v for k, v in result.items()},
                      indent=2))
 

@@ -8,6 +8,8 @@ import numpy as np
 import pytest
 from stable_baselines3 import PPO
 
+from e2h.cli import main
+from e2h.control.commands import load_policy
 from e2h.control.env import TienKungEnv, observation_spec
 from e2h.control.evaluate import dtw_distance, evaluate, per_keyword
 from e2h.control.feasibility import make_feasible, save_feasible
@@ -62,6 +64,14 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     base = next(r for r in table if r["controller"] == "open_loop" and r["keyword"] == "all")
     assert base["fall_rate"] == 0.0 and base["action_rate"] == 0.0
     assert 0 < base["peak_torque_ratio"] < 1
+    # a release made from it has a manifest that the loader accepts for this config
+    (tmp_path / "eval.json").write_text(json.dumps({"table": table}))
+    assert main(["release-policy", "--config-json", json.dumps(TINY), "--policy-dir",
+                 str(tmp_path / "policy"), "--eval", str(tmp_path / "eval.json"), "--out-dir",
+                 str(tmp_path / "release"), "--command", "pytest"]) == 0
+    loaded, disc, manifest = load_policy(tmp_path / "release", TINY, release=True)
+    assert manifest["timesteps"] == summary["timesteps"] and disc is not None
+    np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], action)
 
 
 def test_dtw_forgives_lag_but_not_wrong_motion():

@@ -72,6 +72,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
 
+    p = subparsers.add_parser("release-policy", help="copy a trained policy to a release folder "
+                              "with its manifest (command, commit, config hash, specs, eval)")
+    add_config_argument(p)
+    p.add_argument("--policy-dir", required=True, type=Path)
+    p.add_argument("--eval", required=True, type=Path, help="eval.json of the policy")
+    p.add_argument("--out-dir", required=True, type=Path, help="resources/policies/{policy}")
+    p.add_argument("--command", required=True, dest="train_command",
+                   help="the command that trained it (recorded in the manifest)")
+    p.set_defaults(func=run_release_policy)
+
     p = subparsers.add_parser("render-policy", help="offscreen render of a policy on one clip "
                               "(GIF + frame strip)")
     add_config_argument(p)
@@ -300,4 +310,33 @@ def run_render_policy(args: argparse.Namespace) -> int:
             params={"clip": ref.name}, metrics={"seconds": summary["seconds"],
                                                 "fell": float(summary["fell"])},
             artifacts=[args.out, args.strip])
+    return 0
+
+
+def run_release_policy(args: argparse.Namespace) -> int:
+    import shutil
+
+    from e2h.config import config_hash
+    from e2h.errors import E2HInputError
+    from e2h.io_utils import atomic_dir
+    from e2h.tracking import git_commit
+
+    train = json.loads((args.policy_dir / "train.json").read_text())
+    try:
+        evaluation = json.loads(args.eval.read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise E2HInputError(args.eval, "<file>", f"not a readable eval json ({err})") from None
+    if "table" not in evaluation:
+        raise E2HInputError(args.eval, "table", "missing")
+    manifest = {"robot": train["robot"], "obs_spec": train["obs_spec"],
+                "command": args.train_command, "commit": git_commit(),
+                "config_hash": config_hash(args.config), "timesteps": train["timesteps"],
+                "clips": train["clips"], "eval": evaluation["table"],
+                "eval_clips_seen_in_training": evaluation.get("clips_seen_in_training")}
+    with atomic_dir(args.out_dir) as tmp:
+        for name in ("policy.zip", "discriminator.pt"):
+            if (args.policy_dir / name).is_file():
+                shutil.copy2(args.policy_dir / name, tmp / name)
+        write_json(tmp / "manifest.json", manifest)
+    log.info("released %s → %s", args.policy_dir, args.out_dir)
     return 0

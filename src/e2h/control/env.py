@@ -164,6 +164,7 @@ class TienKungEnv(gym.Env):
         self.push_every = (int(round(self.rand_cfg["push_interval_s"] / self.dt))
                            if self.rand_cfg["push_interval_s"] else 0)
         self._forced_clip: int | None = None
+        self._ref_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
 
     # --- gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
@@ -294,24 +295,40 @@ class TienKungEnv(gym.Env):
                  data.qpos[robot.joint_qpos] - self.default_pose,
                  0.1 * data.qvel[robot.joint_dof], self.contacts.astype(float), self.prev_action]
         yaw = np.arctan2(rot[1, 0], rot[0, 0])
+        static, ryaws = self._ref_static(ref)
+        n = robot.n_joints
         for h in self.horizon:
             k = min(self.t + h, ref.n_frames - 1)
-            rq = ref.qpos[k]
-            rrot = np.empty(9)
-            mujoco.mju_quat2Mat(rrot, rq[3:7])
-            rrot = rrot.reshape(3, 3)
-            ryaw = np.arctan2(rrot[1, 0], rrot[0, 0])
-            rhead = yaw_rotation(rrot)
-            parts += [rq[robot.joint_qpos] - self.default_pose,
-                      heading.T @ (rq[0:3] - data.qpos[0:3]),
-                      rrot.T @ np.array([0.0, 0.0, -1.0]),
-                      [np.sin(ryaw - yaw), np.cos(ryaw - yaw)],
-                      rhead.T @ ref.qvel[k, 0:3], [rq[2]]]
+            parts += [static[k, :n], heading.T @ (ref.qpos[k, 0:3] - data.qpos[0:3]),
+                      static[k, n:n + 3], [np.sin(ryaws[k] - yaw), np.cos(ryaws[k] - yaw)],
+                      static[k, n + 3:]]
         obs = np.concatenate(parts).astype(np.float32)
         if self.randomize and self.rand_cfg["obs_noise"]:
             obs += self.np_random.normal(0, float(self.rand_cfg["obs_noise"]),
                                          obs.shape).astype(np.float32)
         return obs
+
+    def _ref_static(self, ref: Reference) -> tuple[np.ndarray, np.ndarray]:
+        """Per-frame observation parts that depend on the reference alone (cached): joints minus
+        the default pose, gravity in its base frame, root velocity in its heading frame, root
+        height; and its heading angle."""
+        cached = self._ref_cache.get(id(ref))
+        if cached is not None:
+            return cached
+        rot = np.empty((ref.n_frames, 9))
+        for k in range(ref.n_frames):
+            mujoco.mju_quat2Mat(rot[k], ref.qpos[k, 3:7])
+        rot = rot.reshape(-1, 3, 3)
+        yaw = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
+        c, s = np.cos(yaw), np.sin(yaw)
+        vel = ref.qvel[:, 0:3]
+        heading_vel = np.stack([c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1],
+                                vel[:, 2]], axis=1)
+        gravity = -rot[:, 2, :]          # R^T (0, 0, -1) = minus the third row of R
+        static = np.concatenate([ref.qpos[:, self.robot.joint_qpos] - self.default_pose, gravity,
+                                 heading_vel, ref.qpos[:, 2:3]], axis=1)
+        self._ref_cache[id(ref)] = (static, yaw)
+        return static, yaw
 
     def _randomize_model(self, rng: np.random.Generator) -> None:
         cfg, nom, m = self.rand_cfg, self._nominal, self.model

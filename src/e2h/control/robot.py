@@ -37,6 +37,7 @@ class SimRobot:
     foot_geoms: tuple[np.ndarray, np.ndarray]   # geoms of the left / right foot bodies
     floor_geoms: np.ndarray        # geoms not on the robot (floor)
     robot_geoms: np.ndarray
+    geom_class: np.ndarray         # (ngeom,) -1 floor, 0 other robot geom, 1 left, 2 right foot
 
     @classmethod
     def load(cls, spec: RobotSpec, sim_dt: float) -> SimRobot:
@@ -77,7 +78,8 @@ class SimRobot:
                    ctrl_low=ctrl[:, 0].copy(), ctrl_high=ctrl[:, 1].copy(), effort=force,
                    joint_low=jrange[:, 0].copy(), joint_high=jrange[:, 1].copy(),
                    keypoint_sites=sites, keypoint_names=names, ee_sites=ee,
-                   foot_geoms=(feet[0], feet[1]), floor_geoms=floor, robot_geoms=robot_geoms)
+                   foot_geoms=(feet[0], feet[1]), floor_geoms=floor, robot_geoms=robot_geoms,
+                   geom_class=_geom_classes(model.ngeom, floor, feet))
 
     @property
     def n_joints(self) -> int:
@@ -138,22 +140,22 @@ def amp_state_dim(robot: SimRobot) -> int:
     return 2 * robot.n_joints + 3 * len(robot.ee_sites) + 3 + 3 + 1 + 3
 
 
+def _geom_classes(ngeom: int, floor: np.ndarray, feet: list[np.ndarray]) -> np.ndarray:
+    classes = np.zeros(ngeom, dtype=np.int8)
+    classes[floor] = -1
+    classes[feet[0]] = 1
+    classes[feet[1]] = 2
+    return classes
+
+
 def foot_contacts(data: mujoco.MjData, robot: SimRobot) -> tuple[np.ndarray, bool]:
     """(left, right) foot-on-floor flags, and whether any non-foot robot geom touches the floor."""
     feet = np.zeros(2, dtype=bool)
-    other = False
     if data.ncon == 0:
-        return feet, other
-    pairs = data.contact.geom[: data.ncon]
-    floor = np.isin(pairs, robot.floor_geoms)
-    for (g1, g2), (f1, f2) in zip(pairs, floor, strict=True):
-        if f1 == f2:
-            continue
-        g = g2 if f1 else g1
-        if g in robot.foot_geoms[0]:
-            feet[0] = True
-        elif g in robot.foot_geoms[1]:
-            feet[1] = True
-        else:
-            other = True
-    return feet, other
+        return feet, False
+    cls = robot.geom_class[data.contact.geom[: data.ncon]]       # (ncon, 2)
+    with_floor = (cls[:, 0] == -1) ^ (cls[:, 1] == -1)
+    other = cls[with_floor].max(axis=1)                          # the robot side of the pair
+    feet[0] = bool((other == 1).any())
+    feet[1] = bool((other == 2).any())
+    return feet, bool((other == 0).any())
