@@ -23,7 +23,8 @@
   root farther than ``max_root_error_m`` from the reference.
   **Truncation**: the end of the clip or ``max_episode_s``.
 * **Info**: ``amp_obs`` (the AMP feature pair (s, s′) of the step, for :mod:`e2h.control.amp`),
-  the reward terms, tracking errors and the actuator torques.
+  the reward terms, the actuator torques and the fall flag (tracking errors are computed by
+  :mod:`e2h.control.evaluate`, not on every training step).
 * **Randomisation** (``randomization.enabled``): friction, link masses, motor strength, PD gains
   per episode; observation noise; pushes (root velocity kicks) every ``push_interval_s``.
 """
@@ -207,6 +208,7 @@ class TienKungEnv(gym.Env):
         rot = root_rotation(self.data, self.robot)
         lin = rot.T @ self.data.qvel[0:3]
         self.vel_hist = np.repeat(lin[None], int(self.cfg["velocity_window"]), axis=0)
+        self.vel_idx = 0
         self.amp_prev = amp_state(self.data, self.robot)
         self.contacts, _ = foot_contacts(self.data, self.robot)
         return self._observation(), {"clip": self.ref.name, "frame": start}
@@ -238,24 +240,18 @@ class TienKungEnv(gym.Env):
         reward = R.weighted_sum(terms, self.reward_cfg["weights"])
         self.contacts, other_contact = foot_contacts(data, robot)
         rot = root_rotation(data, robot)
-        root_error = float(np.linalg.norm(root - ref.qpos[t, 0:3]))
         fell = is_fall(data, robot, ref.qpos[t], self.cfg, other_contact)
         truncated = bool(not fell and (t >= ref.n_frames - 1 or self.steps >= self.max_steps))
         amp_now = amp_state(data, robot)
         info = {
             "amp_obs": np.concatenate([self.amp_prev, amp_now]),
-            "terms": terms, "torque": torque, "clip": ref.name, "frame": t,
-            "joint_err": float(np.sqrt(np.mean((q - ref.qpos[t, robot.joint_qpos]) ** 2))),
-            "kp_err": float(np.mean(np.linalg.norm(keypoints - ref.keypoints[t], axis=1))),
-            "kp_err_local": float(np.mean(np.linalg.norm(
-                (keypoints - root) - (ref.keypoints[t] - ref.qpos[t, 0:3]), axis=1))),
-            "root_err": root_error, "fell": fell,
+            "terms": terms, "torque": torque, "clip": ref.name, "frame": t, "fell": fell,
         }
         self.amp_prev = amp_now
         self.prev_action = action
         self.prev_qd = qd.copy()
-        self.vel_hist = np.roll(self.vel_hist, 1, axis=0)
-        self.vel_hist[0] = rot.T @ data.qvel[0:3]
+        self.vel_idx = (self.vel_idx + 1) % len(self.vel_hist)
+        self.vel_hist[self.vel_idx] = rot.T @ data.qvel[0:3]
         return self._observation(), reward, fell, truncated, info
 
     def render(self):

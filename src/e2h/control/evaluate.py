@@ -62,14 +62,17 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
         action = act(obs)
         obs, _, terminated, truncated, info = env.step(action)
         steps += 1
-        joint_err.append(info["joint_err"])
-        kp_err.append(info["kp_err"])
-        kp_local.append(info["kp_err_local"])
+        data, robot, t = env.data, env.robot, env.t
+        keypoints = data.site_xpos[robot.keypoint_sites]
+        joint_err.append(float(np.sqrt(np.mean(
+            (data.qpos[robot.joint_qpos] - ref.qpos[t, robot.joint_qpos]) ** 2))))
+        kp_err.append(float(np.mean(np.linalg.norm(keypoints - ref.keypoints[t], axis=1))))
+        kp_local.append(float(np.mean(np.linalg.norm(
+            (keypoints - data.qpos[0:3]) - (ref.keypoints[t] - ref.qpos[t, 0:3]), axis=1))))
         actions.append(np.clip(np.asarray(action, float), -1, 1))
         peak = max(peak, float(np.max(np.abs(info["torque"]) / env.effort)))
         amp.append(info["amp_obs"])
-        data = env.data
-        kps_local.append(data.site_xpos[env.robot.keypoint_sites] - data.qpos[0:3])
+        kps_local.append(keypoints - data.qpos[0:3])
         if terminated or truncated:
             fell = bool(terminated)
             break
