@@ -28,11 +28,12 @@ decoder:
   conformer: {d_model: 512, n_heads: 8, ffn_dim: 1024, n_blocks: 2, alpha: 0.5, beta: 0.5}
   train: {lr: 1.0e-4, weight_decay: 0.05, warmup_steps: 500, final_lr: 1.0e-6, batch_size: 256,
           epochs: 100}
-# Control: the `full` budget — about 2 h of PPO+AMP on 2 cores (4M steps at the measured
-# ~550 steps/s; resumable with `e2h train-policy --resume`), randomisation on, 10 eval episodes.
+# Control: the `full` budget — about 2 h of PPO+AMP (3M steps at the measured ~440 steps per
+# CPU second, one process; resumable with `e2h train-policy --resume`), randomisation on, 10 eval
+# episodes. Not yet run end to end: whether it reaches the issue's targets is open.
 control:
   randomization: {enabled: true}
-  ppo: {total_timesteps: 4000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
+  ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
         learning_rate: 2.0e-4, gamma: 0.97}
   eval: {episodes: 10, randomize: true}
   render: {max_seconds: 6.0}
