@@ -72,6 +72,28 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     loaded, disc, manifest = load_policy(tmp_path / "release", TINY, release=True)
     assert manifest["timesteps"] == summary["timesteps"] and disc is not None
     np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], action)
+    # resuming starts from the saved weights (same action before any new update)
+    from e2h.control.train import build_model, make_vec_env
+
+    venv = make_vec_env(env.references, control_settings(TINY), tienkung_lite(), 1, seed=0)
+    resumed = build_model(venv, control_settings(TINY), 0, None)
+    resumed.set_parameters(str(tmp_path / "policy" / "policy.zip"), device="cpu")
+    np.testing.assert_allclose(resumed.predict(obs, deterministic=True)[0], action, atol=1e-6)
+    venv.close()
+
+
+def test_check_references_command_writes_the_table_and_logs(wave_clips, tmp_path, mlflow_uri):
+    from e2h.tracking import find_runs
+
+    out = tmp_path / "physics.tsv"
+    assert main(["check-references", "--config-json", json.dumps(TINY), "--clips",
+                 *map(str, wave_clips), "--out", str(out), "--out-json",
+                 str(tmp_path / "physics.json")]) == 0
+    lines = out.read_text().splitlines()
+    assert lines[0].startswith("clip\tkeyword") and len(lines) == 3
+    assert all(line.endswith("\tok") for line in lines[1:])
+    runs = find_runs(TINY, stage="check_references")
+    assert len(runs) == 1 and runs[0].data.metrics["clips_over_torque_limit"] == 0.0
 
 
 def test_dtw_forgives_lag_but_not_wrong_motion():
