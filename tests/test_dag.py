@@ -71,6 +71,8 @@ def test_control_per_keyword_and_missing_release(tmp_path):
                                                  "control": {"per_keyword": True}}))
     assert counts["train_policy"] == 6 and counts["evaluate_policy"] == 6
     assert counts["render_policy"] == 6
+    with pytest.raises(WorkflowError, match=r"config key control\.keywords: no robot clip"):
+        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"keywords": ["waving"]}})
     with pytest.raises(WorkflowError, match=r"config key control\.policy: release"):
         dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"policy": "release",
                                                               "release_dir": str(tmp_path)}})

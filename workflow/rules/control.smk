@@ -21,6 +21,13 @@ POLICY_SOURCE = (
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
 
+_empty = sorted(p for p, clips in TRAIN_CLIPS.items() if not clips)
+if _empty:
+    raise WorkflowError(
+        f"config key control.keywords: no robot clip of {POLICIES[_empty[0]]} in the motion "
+        f"library (clips: {sorted(MOTION_CLIPS)[:6]}...)"
+    )
+
 if CONTROL["policy"] == "release":
     _missing = [p / "manifest.json" for p in POLICY_SOURCE.values() if not (p / "manifest.json").is_file()]
     if _missing:
