@@ -16,6 +16,7 @@ Style (AMP): ``max(0, 1 − ¼(D(s, s′) − 1)²)`` — :func:`style_reward`, 
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 
 import numpy as np
@@ -27,8 +28,13 @@ TERMS = TRACKING_TERMS + REGULARISER_TERMS
 
 def quat_angle(q1: np.ndarray, q2: np.ndarray) -> float:
     """Rotation angle (rad, in [0, π]) between two unit quaternions (wxyz)."""
-    dot = min(1.0, abs(float(np.dot(q1, q2))))
-    return 2.0 * float(np.arccos(dot))
+    dot = min(1.0, abs(float(q1 @ q2)))
+    return 2.0 * math.acos(dot)
+
+
+def _sq(v: np.ndarray) -> float:
+    v = np.ravel(v)
+    return float(v @ v)
 
 
 def tracking_terms(q, q_ref, qd, qd_ref, keypoints, keypoints_ref, root_pos, root_pos_ref,
@@ -36,11 +42,10 @@ def tracking_terms(q, q_ref, qd, qd_ref, keypoints, keypoints_ref, root_pos, roo
     kp = (keypoints - root_pos) - (keypoints_ref - root_pos_ref)
     angle = quat_angle(root_quat, root_quat_ref)
     return {
-        "joint_pos": float(np.exp(-scales["joint_pos"] * np.sum((q - q_ref) ** 2))),
-        "joint_vel": float(np.exp(-scales["joint_vel"] * np.sum((qd - qd_ref) ** 2))),
-        "keypoints": float(np.exp(-scales["keypoints"] * np.mean(np.sum(kp ** 2, axis=-1)))),
-        "root": float(np.exp(-scales["root"] * (np.sum((root_pos - root_pos_ref) ** 2)
-                                                + 0.1 * angle ** 2))),
+        "joint_pos": math.exp(-scales["joint_pos"] * _sq(q - q_ref)),
+        "joint_vel": math.exp(-scales["joint_vel"] * _sq(qd - qd_ref)),
+        "keypoints": math.exp(-scales["keypoints"] * _sq(kp) / len(kp)),
+        "root": math.exp(-scales["root"] * (_sq(root_pos - root_pos_ref) + 0.1 * angle ** 2)),
     }
 
 
@@ -48,10 +53,10 @@ def regulariser_terms(action, prev_action, qd, qdd, torque, effort,
                       scales: Mapping[str, float]) -> dict[str, float]:
     tau = np.asarray(torque) / np.asarray(effort)
     return {
-        "action_rate": float(np.exp(-scales["action_rate"] * np.linalg.norm(action - prev_action))),
-        "joint_vel_reg": float(np.exp(-scales["joint_vel_reg"] * np.sum(np.square(qd)))),
-        "joint_acc": float(np.exp(-scales["joint_acc"] * np.sum(np.square(qdd)))),
-        "torque": float(np.exp(-scales["torque"] * np.linalg.norm(tau))),
+        "action_rate": math.exp(-scales["action_rate"] * math.sqrt(_sq(action - prev_action))),
+        "joint_vel_reg": math.exp(-scales["joint_vel_reg"] * _sq(qd)),
+        "joint_acc": math.exp(-scales["joint_acc"] * _sq(qdd)),
+        "torque": math.exp(-scales["torque"] * math.sqrt(_sq(tau))),
     }
 
 
