@@ -28,6 +28,12 @@ def test_default_dag(tmp_path):
     assert counts["decode"] == 3 * 2
     # motion: 24 words x 2 clips, imported and retargeted in batches of motion.batch_size (16)
     assert _batches(counts, "retarget_b") == _batches(counts, "import_motion_b") == 3
+    # control: one physics check, one feasibility job, one multi-keyword policy trained and
+    # evaluated, one render per 6-word keyword
+    assert {k: counts[k] for k in ("check_references", "feasible_references", "train_policy",
+                                   "evaluate_policy", "render_policy")} == {
+        "check_references": 1, "feasible_references": 1, "train_policy": 1,
+        "evaluate_policy": 1, "render_policy": 6}
 
 
 def _batches(counts, prefix):
@@ -91,3 +97,15 @@ def test_the_synthetic_library_holds_the_mapped_motions():
 def test_bad_config_fails_at_dag_build(tmp_path):
     with pytest.raises(WorkflowError, match=r"config key synth\.eeg\.n_subjects"):
         dry_run_jobs(tmp_path, {"synth": {"eeg": {"n_subjects": -1}}})
+
+
+def test_control_per_keyword_and_missing_release(tmp_path):
+    counts = rule_counts(dry_run_jobs(tmp_path, {"preset": "tiny",
+                                                 "control": {"per_keyword": True}}))
+    assert counts["train_policy"] == 6 and counts["evaluate_policy"] == 6
+    assert counts["render_policy"] == 6
+    with pytest.raises(WorkflowError, match=r"config key control\.keywords: no robot clip"):
+        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"keywords": ["waving"]}})
+    with pytest.raises(WorkflowError, match=r"config key control\.policy: release"):
+        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"policy": "release",
+                                                              "release_dir": str(tmp_path)}})

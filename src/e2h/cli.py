@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "e2h.decode.commands",
     "e2h.decode.report",
     "e2h.motion.commands",
+    "e2h.control.commands",
     "e2h.report",
 )
 
