@@ -622,7 +622,7 @@ properties:
         default: train
       release_dir: {description: "Folder of release checkpoints; null → <resources_dir>/policies.", type: [string, "null"], default: null}
       keywords:
-        description: Keywords the policies execute; null → vocabulary.subset6.
+        description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).
         type: [array, "null"]
         items: {type: string}
         default: null
