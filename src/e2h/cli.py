@@ -18,6 +18,7 @@ COMMAND_MODULES = (
     "e2h.eeg.decode_commands",
     "e2h.eeg.decoding_report",
     "e2h.motion.commands",
+    "e2h.motion.generate_commands",
     "e2h.report",
 )
 

@@ -141,6 +141,40 @@ class WorkflowPaths:
         return ([self.robot_clip(c) for c in clips] + [self.retarget_metrics(c) for c in clips]
                 + [self.retarget_figure(c) for c in clips] + [self.retarget_summary])
 
+    # --- motion generation (keyword → human motion → robot) ----------------------------------
+    @property
+    def motion_model_dir(self) -> Path:
+        return self.motion_dir / "model"
+
+    @property
+    def motion_training_set(self) -> Path:
+        """Training clips of the generation models (joints, lengths, keywords, names)."""
+        return self.motion_model_dir / "training_clips.npz"
+
+    def motion_model(self, name: str) -> Path:
+        """``tokenizer``, ``lm`` or ``judge`` model file (torch, weights_only loadable)."""
+        return self.motion_model_dir / f"{name}.pt"
+
+    def motion_model_summary(self, name: str) -> Path:
+        return self.motion_model_dir / f"{name}.json"
+
+    def generated_clip(self, name: str) -> Path:
+        """A generated human clip ``{keyword}_{k}`` (common clip format, source generated)."""
+        return self.motion_dir / "generated" / f"{name}.npz"
+
+    def robot_generated_clip(self, name: str) -> Path:
+        return self.motion_dir / "robot_generated" / f"{name}.npz"
+
+    @property
+    def generation_eval(self) -> Path:
+        """Real vs reconstruction vs generated table (.tsv; .md and .json beside it)."""
+        return self.motion_dir / "generation_eval.tsv"
+
+    def generation_targets(self, names: list[str]) -> list[Path]:
+        """Final generation outputs: generated human and robot clips, the evaluation table."""
+        return ([self.generated_clip(n) for n in names]
+                + [self.robot_generated_clip(n) for n in names] + [self.generation_eval])
+
     @property
     def mlflow_db(self) -> Path:
         return self.results / "mlflow.db"

@@ -17,6 +17,12 @@ motion:
     duration_s: 2.0
   retarget:
     ik_iterations: 3
+  # Generation (tokenizer + LM + judge): seconds each; 4 training clips per keyword, 1 generated.
+  features: {train_variations_per_keyword: 4}
+  tokenizer: {width: 32, code_dim: 32, n_codes: 64, depth: 1, steps: 150, window: 48}
+  lm: {d_model: 64, n_heads: 4, n_layers: 2, ffn_dim: 128, max_len: 48, steps: 150}
+  judge: {width: 32, embed_dim: 16, n_layers: 2, steps: 150}
+  generate: {clips_per_keyword: 1, max_tokens: 30}
 preprocess:
   ica:
     n_components: 15

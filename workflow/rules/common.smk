@@ -146,4 +146,4 @@ def all_targets():
     targets = [PATHS.subject_report(s) for s in SUBJECTS] + [PATHS.accuracy_table]
     if PATHS.is_synthetic:
         targets += [PATHS.synth_oracle_table, PATHS.preprocess_validation_table]
-    return targets + motion_targets()
+    return targets + motion_targets() + generation_targets()

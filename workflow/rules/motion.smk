@@ -103,3 +103,161 @@ rule retarget_summary:
     shell:
         "e2h retarget-summary --config-json {params.cfg} --metrics {input} --out {output}"
         " > {log} 2>&1"
+
+
+# --- keyword → human motion (tokenizer + LM) → robot; the motion judge ----------------------
+# Generated clip names {keyword}_{k} are known from the config (motion.generate).
+
+from e2h.motion.generate import generated_names
+
+GENERATED_CLIPS = generated_names(config)
+
+# Called by all_targets() in common.smk (a partial, like motion_targets).
+generation_targets = partial(PATHS.generation_targets, GENERATED_CLIPS)
+
+
+rule motion_training_set:
+    input:
+        [PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
+    output:
+        PATHS.motion_training_set,
+    params:
+        cfg=stage_config("vocabulary", "motion"),
+    log:
+        "logs/motion_training_set.log",
+    benchmark:
+        "benchmarks/motion_training_set.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h motion-training-set --config-json {params.cfg} --library {input}"
+        " --out {output} > {log} 2>&1"
+
+
+rule train_motion_tokenizer:
+    input:
+        PATHS.motion_training_set,
+    output:
+        model=PATHS.motion_model("tokenizer"),
+        summary=PATHS.motion_model_summary("tokenizer"),
+    params:
+        cfg=stage_config("vocabulary", "motion"),
+    log:
+        "logs/train_motion_tokenizer.log",
+    benchmark:
+        "benchmarks/train_motion_tokenizer.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h train-motion-tokenizer --config-json {params.cfg} --training-set {input}"
+        " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
+
+
+rule train_motion_lm:
+    input:
+        training=PATHS.motion_training_set,
+        tokenizer=PATHS.motion_model("tokenizer"),
+    output:
+        model=PATHS.motion_model("lm"),
+        summary=PATHS.motion_model_summary("lm"),
+    params:
+        cfg=stage_config("vocabulary", "motion"),
+    log:
+        "logs/train_motion_lm.log",
+    benchmark:
+        "benchmarks/train_motion_lm.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h train-motion-lm --config-json {params.cfg} --training-set {input.training}"
+        " --tokenizer {input.tokenizer} --out {output.model} --summary {output.summary}"
+        " --threads {threads} > {log} 2>&1"
+
+
+rule train_motion_judge:
+    input:
+        PATHS.motion_training_set,
+    output:
+        model=PATHS.motion_model("judge"),
+        summary=PATHS.motion_model_summary("judge"),
+    params:
+        cfg=stage_config("vocabulary", "motion", "robot"),
+    log:
+        "logs/train_motion_judge.log",
+    benchmark:
+        "benchmarks/train_motion_judge.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h train-motion-judge --config-json {params.cfg} --training-set {input}"
+        " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
+
+
+rule generate_motion:
+    input:
+        tokenizer=PATHS.motion_model("tokenizer"),
+        lm=PATHS.motion_model("lm"),
+    output:
+        clips=[PATHS.generated_clip(n) for n in GENERATED_CLIPS],
+        robot=[PATHS.robot_generated_clip(n) for n in GENERATED_CLIPS],
+    params:
+        cfg=stage_config("vocabulary", "motion", "robot"),
+        out_dir=PATHS.generated_clip("x").parent,
+        robot_dir=PATHS.robot_generated_clip("x").parent,
+    log:
+        "logs/generate_motion.log",
+    benchmark:
+        "benchmarks/generate_motion.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h generate-motion --config-json {params.cfg} --tokenizer {input.tokenizer}"
+        " --lm {input.lm} --out-dir {params.out_dir} --robot-out-dir {params.robot_dir}"
+        " --threads {threads} > {log} 2>&1"
+
+
+rule evaluate_motion_generation:
+    input:
+        training=PATHS.motion_training_set,
+        tokenizer=PATHS.motion_model("tokenizer"),
+        judge=PATHS.motion_model("judge"),
+        library=[PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
+        generated=[PATHS.generated_clip(n) for n in GENERATED_CLIPS],
+        robot_library=[PATHS.robot_clip(c) for c in sorted(MOTION_CLIPS)],
+        robot_generated=[PATHS.robot_generated_clip(n) for n in GENERATED_CLIPS],
+    output:
+        table=PATHS.generation_eval,
+        markdown=PATHS.generation_eval.with_suffix(".md"),
+        json=PATHS.generation_eval.with_suffix(".json"),
+    params:
+        cfg=stage_config("vocabulary", "motion", "robot"),
+    log:
+        "logs/evaluate_motion_generation.log",
+    benchmark:
+        "benchmarks/evaluate_motion_generation.tsv"
+    threads: 1
+    resources:
+        mem_mb=1500,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h evaluate-motion-generation --config-json {params.cfg}"
+        " --training-set {input.training} --tokenizer {input.tokenizer} --judge {input.judge}"
+        " --library {input.library} --generated {input.generated}"
+        " --robot-library {input.robot_library} --robot-generated {input.robot_generated}"
+        " --out {output.table} --threads {threads} > {log} 2>&1"

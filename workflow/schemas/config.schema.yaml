@@ -532,6 +532,69 @@ properties:
           foot_lock: {description: Hold planted feet still (the contact segment's mean position)., type: boolean, default: true}
           ground_correction: {description: Shift the root so planted feet touch the floor and nothing goes below it., type: boolean, default: true}
           figure_frames: {description: Frames shown in each human/robot figure strip., type: integer, minimum: 1, maximum: 20, default: 6}
+      features:
+        description: Training data of the motion generation models (tokenizer, LM, judge; see e2h.motion.generate).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          train_variations_per_keyword: {description: Synthetic training clips per keyword drawn for the generation models (their own seed stream; never the library's clips)., type: integer, minimum: 0, maximum: 500, default: 12}
+          library_train_fraction: {description: Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training; the rest are the held-out evaluation set., type: number, minimum: 0, maximum: 0.95, default: 0.0}
+      tokenizer:
+        description: The VQ-VAE motion tokenizer (1-D conv, x4 temporal down-sampling, EMA codebook; e2h.motion.tokenizer).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          width: {description: Channels of the encoder/decoder convolutions., type: integer, minimum: 8, maximum: 2048, default: 64}
+          code_dim: {description: Dimension of each codebook vector., type: integer, minimum: 4, maximum: 2048, default: 64}
+          n_codes: {description: Codebook size (motion tokens)., type: integer, minimum: 4, maximum: 8192, default: 128}
+          depth: {description: Dilated residual blocks per resolution., type: integer, minimum: 1, maximum: 6, default: 2}
+          steps: {description: Training steps., type: integer, minimum: 1, maximum: 1000000, default: 800}
+          batch_size: {description: Windows per step., type: integer, minimum: 1, maximum: 4096, default: 32}
+          window: {description: Frames per training window (multiple of 4; shortened to the shortest clip)., type: integer, minimum: 8, maximum: 1024, multipleOf: 4, default: 64}
+          lr: {description: AdamW learning rate (warm-up then cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 2.0e-3}
+          beta: {description: Commitment loss weight., type: number, minimum: 0, maximum: 10, default: 0.02}
+          vel_weight: {description: Weight of the velocity (frame difference) reconstruction loss., type: number, minimum: 0, maximum: 10, default: 0.5}
+          ema_decay: {description: EMA decay of the codebook updates., type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.99}
+      lm:
+        description: The decoder-only transformer over text + motion tokens (e2h.motion.lm).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          d_model: {description: Transformer width., type: integer, minimum: 8, maximum: 4096, default: 128}
+          n_heads: {description: Attention heads (must divide d_model)., type: integer, minimum: 1, maximum: 64, default: 4}
+          n_layers: {description: Transformer layers., type: integer, minimum: 1, maximum: 48, default: 3}
+          ffn_dim: {description: Feed-forward width., type: integer, minimum: 8, maximum: 16384, default: 256}
+          max_len: {description: Longest token sequence (prompt + motion codes + end token)., type: integer, minimum: 16, maximum: 2048, default: 96}
+          dropout: {description: Dropout., type: number, minimum: 0, maximum: 0.9, default: 0.1}
+          steps: {description: Training steps., type: integer, minimum: 1, maximum: 1000000, default: 800}
+          batch_size: {description: Sequences per step., type: integer, minimum: 1, maximum: 4096, default: 32}
+          lr: {description: AdamW learning rate (warm-up then cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 1.0e-3}
+      judge:
+        description: The motion judge (encoder + keyword classifier on library clips only; e2h.motion.judge).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          width: {description: Channels of the judge's convolutions., type: integer, minimum: 8, maximum: 2048, default: 96}
+          embed_dim: {description: Embedding dimension (FID, diversity, multimodality, R-precision)., type: integer, minimum: 4, maximum: 1024, default: 32}
+          n_layers: {description: Convolution layers., type: integer, minimum: 1, maximum: 12, default: 3}
+          steps: {description: Training steps., type: integer, minimum: 1, maximum: 1000000, default: 600}
+          batch_size: {description: Crops per step., type: integer, minimum: 1, maximum: 4096, default: 32}
+          lr: {description: AdamW learning rate (cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 2.0e-3}
+      generate:
+        description: Sampling of generated clips (results/motion/generated/{keyword}_{k}.npz).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          clips_per_keyword: {description: Generated clips per keyword (K)., type: integer, minimum: 1, maximum: 100, default: 2}
+          temperature: {description: Sampling temperature (0 = greedy)., type: number, minimum: 0, maximum: 10, default: 1.0}
+          top_k: {description: Sample among the k most likely tokens (0 = all)., type: integer, minimum: 0, maximum: 8192, default: 20}
+          min_tokens: {description: Fewest motion tokens before the end token may be drawn (4 frames each)., type: integer, minimum: 1, maximum: 512, default: 4}
+          max_tokens: {description: Most motion tokens (length cap; 4 frames each, also capped by lm.max_len)., type: integer, minimum: 1, maximum: 2048, default: 60}
   robot:
     description: >
       The robot that motion is retargeted to. All null → the built-in Tien Kung Lite

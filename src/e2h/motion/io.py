@@ -144,8 +144,16 @@ def read_amass(path: Path | str, keyword: str | None = None, smpl_model_dir: Pat
         raise E2HInputError(path, "trans", f"expected ({poses.shape[0]}, 3), got {trans.shape}")
     if poses.shape[0] < 2:
         raise E2HInputError(path, "poses", "needs at least 2 frames")
-    if not (np.isfinite(poses).all() and np.isfinite(trans).all()):
-        raise E2HInputError(path, "poses", "contains NaN or inf")
+    for key, values in (("poses", poses), ("trans", trans)):
+        bad = np.argwhere(~np.isfinite(values))
+        if len(bad):
+            frame, column = (int(v) for v in bad[0])
+            channel = (f"{SMPL_JOINTS[column // 3]} axis-angle {'xyz'[column % 3]}"
+                       if key == "poses" and column < 3 * len(SMPL_JOINTS)
+                       else f"column {column}" if key == "poses" else "xyz"[column])
+            raise E2HInputError(path, f"{key} frame {frame} channel {column} ({channel})",
+                                f"non-finite value {values[frame, column]} ({len(bad)} "
+                                f"non-finite values; frames count from 0)")
     fps = float(np.asarray(data["mocap_framerate"]))
     if not np.isfinite(fps) or fps <= 0:
         raise E2HInputError(path, "mocap_framerate", f"must be > 0, got {fps}")
@@ -294,6 +302,14 @@ def parse_bvh(path: Path | str) -> BvhSkeleton:
                             f"CHANNELS lines), found {widths}")
     if n_frames < 2:
         raise E2HInputError(path, "MOTION Frames", "needs at least 2 frames")
+    bad = np.argwhere(~np.isfinite(motion))
+    if len(bad):
+        frame, column = (int(v) for v in bad[0])
+        labels = [f"{name} {chan}" for name, chans in zip(names, channels, strict=True)
+                  for chan in chans]
+        raise E2HInputError(path, f"MOTION frame {frame} channel {labels[column]}",
+                            f"non-finite value {motion[frame, column]} ({len(bad)} non-finite "
+                            f"values in {len(np.unique(bad[:, 0]))} frames; frames count from 0)")
     return BvhSkeleton(names=names, parents=parents, offsets=np.array(offsets),
                        channels=channels, end_sites=end_sites, motion=motion,
                        frame_time=frame_time)
