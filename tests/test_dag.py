@@ -27,6 +27,10 @@ def test_default_dag(tmp_path):
     # decoding: 3 subjects x 2 vocabularies x the configured decoders, one accuracy table
     assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
     assert counts["decode"] == 3 * 2 * 7
+    # motion generation: one training set, three models, one generation job, one evaluation
+    for rule in ("motion_training_set", "train_motion_tokenizer", "train_motion_lm",
+                 "train_motion_judge", "generate_motion", "evaluate_motion_generation"):
+        assert counts[rule] == 1, rule
 
 
 def test_tiny_dag_and_override_on_top_of_preset(tmp_path):

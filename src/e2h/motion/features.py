@@ -285,6 +285,15 @@ class Normalizer:
                    std=np.asarray(state["std"], dtype=np.float64))
 
 
+def feature_weights(root: float = 1.0, rotations: float = 1.0) -> np.ndarray:
+    """Loss weights (:data:`N_FEATURES`,): ``root`` for the four root channels (their errors
+    integrate into drift), ``rotations`` for ``ROT6D`` (not used by the inverse), 1 elsewhere."""
+    weights = np.ones(N_FEATURES)
+    weights[:ROOT_H.stop] = root
+    weights[ROT6D] = rotations
+    return weights
+
+
 def mpjpe(a: np.ndarray, b: np.ndarray, root_relative: bool = False) -> float:
     """Mean per-joint position error (m) of joints (T, J, 3) vs (T', J, 3) over the common
     frames; ``root_relative`` subtracts the pelvis first."""

@@ -60,7 +60,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {
     "features": {"train_variations_per_keyword": 12, "library_train_fraction": 0.0},
     "tokenizer": {"width": 128, "code_dim": 128, "n_codes": 256, "depth": 2, "steps": 1500,
                   "batch_size": 32, "window": 64, "lr": 1e-3, "beta": 0.02, "vel_weight": 0.5,
-                  "ema_decay": 0.99},
+                  "ema_decay": 0.99, "root_weight": 1.0, "rotation_weight": 1.0},
     "lm": {"d_model": 128, "n_heads": 4, "n_layers": 3, "ffn_dim": 512, "max_len": 96,
            "dropout": 0.1, "steps": 1500, "batch_size": 32, "lr": 1e-3},
     "judge": {"width": 128, "embed_dim": 64, "n_layers": 3, "steps": 1000, "batch_size": 32,

@@ -161,8 +161,8 @@ def _save(path: Path, state: dict) -> None:
 # --- training ---------------------------------------------------------------------------------
 
 def run_train_tokenizer(args: argparse.Namespace) -> int:
-    from e2h.motion.features import Normalizer, joints_to_features, mpjpe
-    from e2h.motion.generate import reconstruct, tokenizer_sizes
+    from e2h.motion.features import Normalizer, feature_weights, joints_to_features, mpjpe
+    from e2h.motion.generate import reconstruct, settings, tokenizer_sizes
     from e2h.motion.tokenizer import tokenizer_state, train_tokenizer
     from e2h.tracking import RunKey, log_run
 
@@ -173,8 +173,10 @@ def run_train_tokenizer(args: argparse.Namespace) -> int:
     norm = [normalizer.normalize(f).astype(np.float32) for f in feats]
     sizes, training = tokenizer_sizes(args.config, norm[0].shape[1])
     start = time.perf_counter()
+    options = settings(args.config, "tokenizer")
+    weights = feature_weights(float(options["root_weight"]), float(options["rotation_weight"]))
     model, history = train_tokenizer(norm, sizes, training, int(args.config["seed"]),
-                                     _progress("tokenizer"))
+                                     _progress("tokenizer"), weights)
     seconds = time.perf_counter() - start
     _save(args.out, tokenizer_state(model, training) | {"normalizer": normalizer.state()})
     errors = [reconstruct(model, normalizer, j) for j, _, _ in clips[:: max(1, len(clips) // 48)]]
@@ -186,7 +188,9 @@ def run_train_tokenizer(args: argparse.Namespace) -> int:
     write_json(args.summary, summary)
     log.info("tokenizer: %s", summary)
     log_run(args.config, RunKey(stage="train_motion_tokenizer"),
-            params=sizes.__dict__ | training.__dict__,
+            params=sizes.__dict__ | training.__dict__ | {
+                "root_weight": options["root_weight"],
+                "rotation_weight": options["rotation_weight"]},
             metrics={"train_seconds": seconds, "train_mpjpe_cm": summary["train_mpjpe_cm"],
                      "train_mpjpe_root_relative_cm": summary["train_mpjpe_root_relative_cm"]}
             | {f"final_{k}": v for k, v in summary["final"].items()},

@@ -202,12 +202,15 @@ class MotionTokenizer(nn.Module):
         return self.decoder(quant).transpose(1, 2)
 
 
-def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_weight: float
-                   ) -> tuple[torch.Tensor, dict[str, float]]:
-    """The training loss of a batch (B, T, F) and its parts."""
+def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_weight: float,
+                   weights: torch.Tensor | None = None) -> tuple[torch.Tensor, dict[str, float]]:
+    """The training loss of a batch (B, T, F) and its parts; ``weights`` (F,) scale the
+    reconstruction and velocity terms per feature (mean weight 1 keeps the scale)."""
     recon, _, commit, perplexity = model(x)
-    rec = F.smooth_l1_loss(recon, x)
-    vel = F.smooth_l1_loss(recon[:, 1:] - recon[:, :-1], x[:, 1:] - x[:, :-1])
+    w = torch.ones(x.shape[-1]) if weights is None else weights
+    rec = (F.smooth_l1_loss(recon, x, reduction="none") * w).mean()
+    vel = (F.smooth_l1_loss(recon[:, 1:] - recon[:, :-1], x[:, 1:] - x[:, :-1],
+                            reduction="none") * w).mean()
     loss = rec + beta * commit + vel_weight * vel
     return loss, {"loss": float(loss.detach()), "recon": float(rec.detach()),
                   "commit": float(commit.detach()),
@@ -227,9 +230,11 @@ def _windows(features: Sequence[np.ndarray], window: int, batch: int,
 
 def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
                     training: TokenizerTraining, seed: int,
-                    progress: Callable[[int, dict[str, float]], None] | None = None
+                    progress: Callable[[int, dict[str, float]], None] | None = None,
+                    weights: np.ndarray | None = None
                     ) -> tuple[MotionTokenizer, dict[str, list[float]]]:
-    """Train a tokenizer on normalised feature sequences (each (T_i, F)).
+    """Train a tokenizer on normalised feature sequences (each (T_i, F)); ``weights`` (F,)
+    weight the features in the loss (normalised to mean 1).
 
     Returns the model (eval mode) and the loss history (one entry per 10 steps).
     """
@@ -249,11 +254,15 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
     history: dict[str, list[float]] = {k: [] for k in ("loss", "recon", "commit", "vel",
                                                        "perplexity")}
     running: dict[str, float] = {}
+    w = None
+    if weights is not None:
+        w = torch.as_tensor(np.asarray(weights, dtype=np.float32))
+        w = w / w.mean()
     model.train()
     start = time.perf_counter()
     for step in range(training.steps):
         batch = torch.from_numpy(_windows(features, window, training.batch_size, rng))
-        loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight)
+        loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight, w)
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()

@@ -1,0 +1,101 @@
+"""The generation stage of a preset in one process (what its rules run, without the per-job
+start-up), timed per step; prints the held-out table and the training time per model.
+
+Run by hand:  .venv/bin/python bench/generation_table.py --preset default --workdir /tmp/gen-default
+
+Steps (each the `e2h` command its rule calls, in process): synthesise + import the library,
+retarget the library clips (robot clips for the judge's --robot rows), motion-training-set,
+train-motion-tokenizer, train-motion-judge, train-motion-lm, generate-motion (+ retargeting),
+evaluate-motion-generation. One torch thread. MLflow logs go to <workdir>/results/mlflow.db.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+from pathlib import Path
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--preset", default="default")
+    parser.add_argument("--workdir", type=Path, required=True)
+    parser.add_argument("--skip-library", action="store_true", help="reuse library/robot clips")
+    args = parser.parse_args()
+    args.workdir.mkdir(parents=True, exist_ok=True)
+    os.chdir(args.workdir)
+    os.environ.pop("MLFLOW_TRACKING_URI", None)
+
+    from e2h.cli import main as e2h
+    from e2h.config import load_config
+    from e2h.motion.generate import generated_names
+    from e2h.motion.sources import motion_clips
+    from e2h.workflow_paths import WorkflowPaths
+
+    config = load_config(overrides={"preset": args.preset})
+    paths = WorkflowPaths.from_config(config)
+    clips = motion_clips(config, paths.synth_motion_dir)
+    names = generated_names(config)
+    cfg = json.dumps(config)
+    timings: dict[str, float] = {}
+
+    def step(name: str, argv: list[str]) -> None:
+        start = time.perf_counter()
+        code = e2h(argv)
+        if code:
+            raise SystemExit(f"{name} failed with {code}")
+        timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
+
+    library = [str(paths.motion_library_clip(c)) for c in sorted(clips)]
+    robot_library = [str(paths.robot_clip(c)) for c in sorted(clips)]
+    if not args.skip_library:
+        step("synth-motion", ["synth-motion", "--config-json", cfg, "--out-dir",
+                              str(paths.synth_motion_dir)])
+        for c in sorted(clips):
+            src = clips[c]
+            step("import-motion", ["import-motion", "--config-json", cfg, "--source",
+                                   str(src.path), "--kind", src.kind, "--keyword", src.keyword,
+                                   "--name", c, "--out", str(paths.motion_library_clip(c))])
+            step("retarget", ["retarget", "--config-json", cfg, "--clip",
+                              str(paths.motion_library_clip(c)), "--out", str(paths.robot_clip(c)),
+                              "--metrics", str(paths.retarget_metrics(c)), "--figure",
+                              str(paths.retarget_figure(c))])
+    model = {n: str(paths.motion_model(n)) for n in ("tokenizer", "lm", "judge")}
+    summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
+    train = str(paths.motion_training_set)
+    step("motion-training-set", ["motion-training-set", "--config-json", cfg, "--library",
+                                 *library, "--out", train])
+    step("train-motion-tokenizer", ["train-motion-tokenizer", "--config-json", cfg,
+                                    "--training-set", train, "--out", model["tokenizer"],
+                                    "--summary", summary["tokenizer"]])
+    step("train-motion-judge", ["train-motion-judge", "--config-json", cfg, "--training-set",
+                                train, "--out", model["judge"], "--summary", summary["judge"]])
+    step("train-motion-lm", ["train-motion-lm", "--config-json", cfg, "--training-set", train,
+                             "--tokenizer", model["tokenizer"], "--out", model["lm"],
+                             "--summary", summary["lm"]])
+    step("generate-motion", ["generate-motion", "--config-json", cfg, "--tokenizer",
+                             model["tokenizer"], "--lm", model["lm"], "--out-dir",
+                             str(paths.generated_clip("x").parent), "--robot-out-dir",
+                             str(paths.robot_generated_clip("x").parent)])
+    step("evaluate-motion-generation", [
+        "evaluate-motion-generation", "--config-json", cfg, "--training-set", train,
+        "--tokenizer", model["tokenizer"], "--judge", model["judge"], "--library", *library,
+        "--generated", *[str(paths.generated_clip(n)) for n in names],
+        "--robot-library", *robot_library,
+        "--robot-generated", *[str(paths.robot_generated_clip(n)) for n in names],
+        "--out", str(paths.generation_eval)])
+    print(paths.generation_eval.with_suffix(".md").read_text())
+    print("seconds per step (wall, one process, one torch thread):")
+    for name, seconds in timings.items():
+        print(f"  {name}: {seconds:.1f}")
+    new = sum(v for k, v in timings.items() if k not in ("synth-motion", "import-motion",
+                                                         "retarget"))
+    print(f"  generation rules in total: {new:.1f}")
+
+
+if __name__ == "__main__":
+    main()
