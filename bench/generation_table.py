@@ -25,6 +25,7 @@ def main() -> None:
     parser.add_argument("--preset", default="default")
     parser.add_argument("--workdir", type=Path, required=True)
     parser.add_argument("--skip-library", action="store_true", help="reuse library/robot clips")
+    parser.add_argument("--evaluate-only", action="store_true", help="reuse models and clips")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     os.chdir(args.workdir)
@@ -42,17 +43,19 @@ def main() -> None:
     names = generated_names(config)
     cfg = json.dumps(config)
     timings: dict[str, float] = {}
+    cpu: dict[str, float] = {}
 
     def step(name: str, argv: list[str]) -> None:
-        start = time.perf_counter()
+        start, start_cpu = time.perf_counter(), time.process_time()
         code = e2h(argv)
         if code:
             raise SystemExit(f"{name} failed with {code}")
         timings[name] = timings.get(name, 0.0) + time.perf_counter() - start
+        cpu[name] = cpu.get(name, 0.0) + time.process_time() - start_cpu
 
     library = [str(paths.motion_library_clip(c)) for c in sorted(clips)]
     robot_library = [str(paths.robot_clip(c)) for c in sorted(clips)]
-    if not args.skip_library:
+    if not (args.skip_library or args.evaluate_only):
         step("synth-motion", ["synth-motion", "--config-json", cfg, "--out-dir",
                               str(paths.synth_motion_dir)])
         for c in sorted(clips):
@@ -67,20 +70,21 @@ def main() -> None:
     model = {n: str(paths.motion_model(n)) for n in ("tokenizer", "lm", "judge")}
     summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
     train = str(paths.motion_training_set)
-    step("motion-training-set", ["motion-training-set", "--config-json", cfg, "--library",
-                                 *library, "--out", train])
-    step("train-motion-tokenizer", ["train-motion-tokenizer", "--config-json", cfg,
-                                    "--training-set", train, "--out", model["tokenizer"],
-                                    "--summary", summary["tokenizer"]])
-    step("train-motion-judge", ["train-motion-judge", "--config-json", cfg, "--training-set",
-                                train, "--out", model["judge"], "--summary", summary["judge"]])
-    step("train-motion-lm", ["train-motion-lm", "--config-json", cfg, "--training-set", train,
-                             "--tokenizer", model["tokenizer"], "--out", model["lm"],
-                             "--summary", summary["lm"]])
-    step("generate-motion", ["generate-motion", "--config-json", cfg, "--tokenizer",
-                             model["tokenizer"], "--lm", model["lm"], "--out-dir",
-                             str(paths.generated_clip("x").parent), "--robot-out-dir",
-                             str(paths.robot_generated_clip("x").parent)])
+    if not args.evaluate_only:
+        step("motion-training-set", ["motion-training-set", "--config-json", cfg, "--library",
+                                     *library, "--out", train])
+        step("train-motion-tokenizer", ["train-motion-tokenizer", "--config-json", cfg,
+                                        "--training-set", train, "--out", model["tokenizer"],
+                                        "--summary", summary["tokenizer"]])
+        step("train-motion-judge", ["train-motion-judge", "--config-json", cfg, "--training-set",
+                                    train, "--out", model["judge"], "--summary", summary["judge"]])
+        step("train-motion-lm", ["train-motion-lm", "--config-json", cfg, "--training-set", train,
+                                 "--tokenizer", model["tokenizer"], "--out", model["lm"],
+                                 "--summary", summary["lm"]])
+        step("generate-motion", ["generate-motion", "--config-json", cfg, "--tokenizer",
+                                 model["tokenizer"], "--lm", model["lm"], "--out-dir",
+                                 str(paths.generated_clip("x").parent), "--robot-out-dir",
+                                 str(paths.robot_generated_clip("x").parent)])
     step("evaluate-motion-generation", [
         "evaluate-motion-generation", "--config-json", cfg, "--training-set", train,
         "--tokenizer", model["tokenizer"], "--judge", model["judge"], "--library", *library,
@@ -89,12 +93,12 @@ def main() -> None:
         "--robot-generated", *[str(paths.robot_generated_clip(n)) for n in names],
         "--out", str(paths.generation_eval)])
     print(paths.generation_eval.with_suffix(".md").read_text())
-    print("seconds per step (wall, one process, one torch thread):")
+    print("seconds per step (one process, one torch thread): wall / CPU")
     for name, seconds in timings.items():
-        print(f"  {name}: {seconds:.1f}")
-    new = sum(v for k, v in timings.items() if k not in ("synth-motion", "import-motion",
-                                                         "retarget"))
-    print(f"  generation rules in total: {new:.1f}")
+        print(f"  {name}: {seconds:.1f} / {cpu[name]:.1f}")
+    own = [k for k in timings if k not in ("synth-motion", "import-motion", "retarget")]
+    print(f"  generation rules in total: {sum(timings[k] for k in own):.1f} / "
+          f"{sum(cpu[k] for k in own):.1f}")
 
 
 if __name__ == "__main__":
