@@ -3,8 +3,9 @@ start-up), timed per step; prints the held-out table and the training time per m
 
 Run by hand:  .venv/bin/python bench/generation_table.py --preset default --workdir /tmp/gen-default
 
-Steps (each the `e2h` command its rule calls, in process): synthesise + import the library,
-retarget the library clips (robot clips for the judge's --robot rows), motion-training-set,
+Steps: synthesise the library (`e2h synth-motion`), import and retarget it through the library
+functions (robot clips for the judge's --robot rows), then each `e2h` command of the generation
+rules in process: motion-training-set,
 train-motion-tokenizer, train-motion-judge, train-motion-lm, generate-motion (+ retargeting),
 evaluate-motion-generation. One torch thread. MLflow logs go to <workdir>/results/mlflow.db.
 """
@@ -26,6 +27,9 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, required=True)
     parser.add_argument("--skip-library", action="store_true", help="reuse library/robot clips")
     parser.add_argument("--evaluate-only", action="store_true", help="reuse models and clips")
+    parser.add_argument("--reuse-synth", action="store_true", help="synthetic library exists")
+    parser.add_argument("--no-robot-library", action="store_true",
+                        help="do not retarget the library (no 'robot library' row)")
     args = parser.parse_args()
     args.workdir.mkdir(parents=True, exist_ok=True)
     os.chdir(args.workdir)
@@ -56,17 +60,33 @@ def main() -> None:
     library = [str(paths.motion_library_clip(c)) for c in sorted(clips)]
     robot_library = [str(paths.robot_clip(c)) for c in sorted(clips)]
     if not (args.skip_library or args.evaluate_only):
-        step("synth-motion", ["synth-motion", "--config-json", cfg, "--out-dir",
-                              str(paths.synth_motion_dir)])
+        if not args.reuse_synth:
+            step("synth-motion", ["synth-motion", "--config-json", cfg, "--out-dir",
+                                  str(paths.synth_motion_dir)])
+        # The library side through the library functions (the rules' commands also draw a
+        # figure and log one MLflow run per clip, which is not what this measures).
+        from e2h.motion.io import read_amass, save_clip
+        from e2h.motion.retarget import (
+            RobotKinematics,
+            retarget_clip,
+            retarget_settings,
+            save_robot_clip,
+        )
+        from e2h.robot.spec import robot_spec_from_config
+
+        robot = RobotKinematics.load(robot_spec_from_config(config))
+        settings = retarget_settings(config)
         for c in sorted(clips):
-            src = clips[c]
-            step("import-motion", ["import-motion", "--config-json", cfg, "--source",
-                                   str(src.path), "--kind", src.kind, "--keyword", src.keyword,
-                                   "--name", c, "--out", str(paths.motion_library_clip(c))])
-            step("retarget", ["retarget", "--config-json", cfg, "--clip",
-                              str(paths.motion_library_clip(c)), "--out", str(paths.robot_clip(c)),
-                              "--metrics", str(paths.retarget_metrics(c)), "--figure",
-                              str(paths.retarget_figure(c))])
+            start, start_cpu = time.perf_counter(), time.process_time()
+            clip = read_amass(clips[c].path, keyword=clips[c].keyword)
+            clip.name = c
+            save_clip(clip, paths.motion_library_clip(c))
+            if not args.no_robot_library:
+                save_robot_clip(retarget_clip(clip, robot, settings), paths.robot_clip(c))
+            timings["import+retarget"] = (timings.get("import+retarget", 0.0)
+                                          + time.perf_counter() - start)
+            cpu["import+retarget"] = (cpu.get("import+retarget", 0.0) + time.process_time()
+                                      - start_cpu)
     model = {n: str(paths.motion_model(n)) for n in ("tokenizer", "lm", "judge")}
     summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
     train = str(paths.motion_training_set)
@@ -89,14 +109,14 @@ def main() -> None:
         "evaluate-motion-generation", "--config-json", cfg, "--training-set", train,
         "--tokenizer", model["tokenizer"], "--judge", model["judge"], "--library", *library,
         "--generated", *[str(paths.generated_clip(n)) for n in names],
-        "--robot-library", *robot_library,
+        "--robot-library", *([] if args.no_robot_library else robot_library),
         "--robot-generated", *[str(paths.robot_generated_clip(n)) for n in names],
         "--out", str(paths.generation_eval)])
     print(paths.generation_eval.with_suffix(".md").read_text())
     print("seconds per step (one process, one torch thread): wall / CPU")
     for name, seconds in timings.items():
         print(f"  {name}: {seconds:.1f} / {cpu[name]:.1f}")
-    own = [k for k in timings if k not in ("synth-motion", "import-motion", "retarget")]
+    own = [k for k in timings if k not in ("synth-motion", "import+retarget")]
     print(f"  generation rules in total: {sum(timings[k] for k in own):.1f} / "
           f"{sum(cpu[k] for k in own):.1f}")
 

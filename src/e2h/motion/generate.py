@@ -288,9 +288,9 @@ def load_external_clip(path: Path | str, keyword: str, name: str) -> MotionClip:
             raise E2HInputError(path, f"joints frame {frame}", "non-finite value")
         return joints_to_clip(np.asarray(joints, dtype=np.float64), FPS, keyword, name,
                               source=f"external:{path}")
-    with np.load(path, allow_pickle=False) as npz:
-        files = set(npz.files)
-    if "poses" in files:
+    from e2h.motion.io import _load_npz
+
+    if "poses" in _load_npz(path):
         clip = read_amass(path, keyword=keyword)
     else:
         clip = load_clip(path)

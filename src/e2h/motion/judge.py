@@ -142,8 +142,9 @@ def load_human_points(path: Path | str, names: Sequence[str],
             frame = int(np.argwhere(~np.isfinite(joints))[0][0])
             raise E2HInputError(path, f"joints frame {frame}", "non-finite value")
     else:
-        with np.load(path, allow_pickle=False) as npz:
-            files = set(npz.files)
+        from e2h.motion.io import _load_npz
+
+        files = set(_load_npz(path))
         if "joints" in files:
             clip = load_clip(path)
         elif "poses" in files:
