@@ -264,3 +264,23 @@ def test_judge_on_a_tiny_set(models):
         assert emb.shape == (16,) and probs.sum() == pytest.approx(1.0)
         correct += WORDS[int(probs.argmax())] == word
     assert correct >= 5
+
+
+def test_external_clips_plug_in_as_joints_npy(tmp_path):
+    from e2h.errors import E2HInputError
+    from e2h.motion.generate import load_external_clip
+    from e2h.motion.judge import load_human_points
+
+    joints = _clip_joints("waving", duration_s=1.0)
+    path = tmp_path / "waving_ext.npy"
+    np.save(path, joints)
+    clip = load_external_clip(path, "waving", "waving_ext")
+    np.testing.assert_allclose(clip.joints, joints)
+    assert clip.source == f"external:{path}" and clip.keyword == "waving"
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    points = load_human_points(path, names).points
+    np.testing.assert_allclose(points, joints[:, [JOINT_INDEX[n] for n in names]])
+    joints[4, 0, 2] = np.inf
+    np.save(path, joints)
+    with pytest.raises(E2HInputError, match=r"waving_ext\.npy: joints frame 4: non-finite"):
+        load_external_clip(path, "waving", "waving_ext")
