@@ -56,14 +56,14 @@ from e2h.motion.tokenizer import (
 
 SEED_STREAM = 7919   # separates the training variations from the library's
 
-DEFAULTS: dict[str, dict[str, Any]] = {
+DEFAULTS: dict[str, dict[str, Any]] = {   # the schema's defaults (workflow/schemas)
     "features": {"train_variations_per_keyword": 12, "library_train_fraction": 0.0},
-    "tokenizer": {"width": 128, "code_dim": 128, "n_codes": 256, "depth": 2, "steps": 1500,
-                  "batch_size": 32, "window": 64, "lr": 1e-3, "beta": 0.02, "vel_weight": 0.5,
+    "tokenizer": {"width": 64, "code_dim": 64, "n_codes": 128, "depth": 2, "steps": 800,
+                  "batch_size": 32, "window": 64, "lr": 2e-3, "beta": 0.02, "vel_weight": 0.5,
                   "ema_decay": 0.99, "root_weight": 1.0, "rotation_weight": 1.0},
-    "lm": {"d_model": 128, "n_heads": 4, "n_layers": 3, "ffn_dim": 512, "max_len": 96,
-           "dropout": 0.1, "steps": 1500, "batch_size": 32, "lr": 1e-3},
-    "judge": {"width": 128, "embed_dim": 64, "n_layers": 3, "steps": 1000, "batch_size": 32,
+    "lm": {"d_model": 128, "n_heads": 4, "n_layers": 3, "ffn_dim": 256, "max_len": 96,
+           "dropout": 0.1, "steps": 800, "batch_size": 32, "lr": 1e-3},
+    "judge": {"width": 96, "embed_dim": 32, "n_layers": 3, "steps": 600, "batch_size": 32,
               "lr": 2e-3},
     "generate": {"clips_per_keyword": 2, "temperature": 1.0, "top_k": 20, "min_tokens": 4,
                  "max_tokens": 60},

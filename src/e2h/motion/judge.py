@@ -5,8 +5,9 @@ keypoints (the mapping the retargeting uses: pelvis, knees, ankles, toes, should
 wrists for the Tien Kung), so one model judges human clips (npz, BVH, joints .npy) and robot
 clips (MuJoCo forward kinematics of ``qpos`` at the keypoint sites). Its input features
 (:func:`judge_features`) are scale-free: positions and velocities are divided by the body's leg
-length (pelvis → knee → ankle), heights are above the clip's floor, and everything is in the
-body's heading frame (from the shoulder line).
+length (pelvis → knee → ankle), heights are above the clip's floor, everything is in the body's
+heading frame (from the shoulder line), and the pose is read as limb *directions*, which the
+retargeting preserves (it changes segment lengths, not directions).
 
 It is trained on library clips only (never on generated ones), with random crops and speed
 changes, and provides:
@@ -56,12 +57,25 @@ def judge_joint_names(keypoints: Sequence[str]) -> tuple[str, ...]:
     return names
 
 
-def judge_features(points: np.ndarray, names: Sequence[str], fps: float = FPS) -> np.ndarray:
-    """Scale-free features (T - 1, 6·J + 3) of keypoints (T, J, 3) m z-up named ``names``.
+# Limb edges the judge reads as directions (only those whose joints the robot has are used).
+# Retargeting keeps the human's limb *directions* with the robot's segment lengths, so
+# direction features are the same for a clip and its robot version, whatever the proportions.
+JUDGE_EDGES: tuple[tuple[str, str], ...] = (
+    ("pelvis", "left_knee"), ("left_knee", "left_ankle"), ("left_ankle", "left_foot"),
+    ("pelvis", "right_knee"), ("right_knee", "right_ankle"), ("right_ankle", "right_foot"),
+    ("pelvis", "left_shoulder"), ("pelvis", "right_shoulder"),
+    ("left_shoulder", "left_elbow"), ("left_elbow", "left_wrist"),
+    ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist"),
+)
 
-    Per frame: positions relative to the pelvis (x, y) in the heading frame, z above the floor
-    (J·3), velocities in the heading frame (J·3, per second), yaw rate (rad/s), pelvis planar
-    velocity (2); lengths in leg lengths.
+
+def judge_features(points: np.ndarray, names: Sequence[str], fps: float = FPS) -> np.ndarray:
+    """Proportion-free features (T - 1, 6·E + 4 + n_feet) of keypoints (T, J, 3) m z-up.
+
+    Per frame, in the heading frame (from the shoulder line): unit directions of the limb edges
+    of :data:`JUDGE_EDGES` present in ``names`` (E·3) and their rates of change (E·3, per s),
+    pelvis height, yaw rate (rad/s), pelvis planar velocity (2), and the heights of the ankle
+    and foot keypoints above the clip's floor; lengths in leg lengths (pelvis → knee → ankle).
     """
     idx = {n: i for i, n in enumerate(names)}
     p = np.asarray(points, dtype=np.float64)
@@ -79,15 +93,17 @@ def judge_features(points: np.ndarray, names: Sequence[str], fps: float = FPS) -
     c, s = np.cos(-theta), np.sin(-theta)
     rot = np.zeros((len(p), 3, 3))
     rot[:, 0, 0], rot[:, 0, 1], rot[:, 1, 0], rot[:, 1, 1], rot[:, 2, 2] = c, -s, s, c, 1.0
-    root = p[:, idx["pelvis"]]
-    rel = p.copy()
-    rel[..., :2] -= root[:, None, :2]
+    edges = [(idx[a], idx[b]) for a, b in JUDGE_EDGES if a in idx and b in idx]
+    vec = np.stack([p[:, b] - p[:, a] for a, b in edges], axis=1)
+    vec = np.einsum("tij,tkj->tki", rot, vec)
+    unit = vec / np.maximum(np.linalg.norm(vec, axis=-1, keepdims=True), 1e-9)
     n = len(p) - 1
-    local = np.einsum("tij,tkj->tki", rot[:-1], rel[:-1]).reshape(n, -1)
-    vel = np.einsum("tij,tkj->tki", rot[:-1], np.diff(p, axis=0)).reshape(n, -1) * fps
+    root = p[:, idx["pelvis"]]
+    rate = np.diff(unit, axis=0).reshape(n, -1) * fps
     yaw = np.angle(np.exp(1j * np.diff(theta)))[:, None] * fps
     root_vel = np.einsum("tij,tj->ti", rot[:-1], np.diff(root, axis=0))[:, :2] * fps
-    return np.concatenate([local, vel, yaw, root_vel], axis=1)
+    return np.concatenate([unit[:-1].reshape(n, -1), rate, root[:-1, 2:3], yaw, root_vel,
+                           p[:-1, feet, 2]], axis=1)
 
 
 # --- readers ----------------------------------------------------------------------------------
