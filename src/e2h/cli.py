@@ -19,6 +19,7 @@ COMMAND_MODULES = (
     "e2h.decode.report",
     "e2h.motion.commands",
     "e2h.control.commands",
+    "e2h.motion.generate_commands",
     "e2h.report",
 )
 
