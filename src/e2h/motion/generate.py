@@ -76,9 +76,11 @@ def settings(config: Mapping[str, Any], section: str) -> dict[str, Any]:
 
 
 def generation_keywords(config: Mapping[str, Any]) -> list[str]:
-    """The keywords motion is generated for: ``motion.synth.keywords`` or the vocabulary."""
-    synth = (config.get("motion") or {}).get("synth") or {}
-    return list(synth.get("keywords") or config["vocabulary"]["words"])
+    """The keywords motion is generated for: ``motion.synth.keywords``, else the motions the
+    vocabulary's words map to (``vocabulary.motion``), as for the synthetic library."""
+    from e2h.synth.motion import library_keywords
+
+    return library_keywords(config)
 
 
 def generated_names(config: Mapping[str, Any]) -> list[str]:
