@@ -68,8 +68,12 @@ def test_job_commands_carry_the_config_as_a_short_file_argument(tiny_run):
         assert "seed" in json.loads(config_file.read_text())
     done = snakemake(tiny_run, "-n", "-p", "--forcerun", "accuracy_table", "--config",
                      "preset=tiny")
-    commands = [ln for ln in done.stdout.splitlines() if ln.lstrip().startswith("e2h ")]
-    assert commands and all(len(ln) < 600 for ln in commands), commands
+    output = done.stdout + done.stderr
+    commands = [ln.split("Shell command:", 1)[1] for ln in output.splitlines()
+                if "Shell command: e2h " in ln]
+    assert commands
+    for command in commands:  # the config is a file argument, never inline JSON
+        assert "--config-json @results/configs/stage-" in command and "{" not in command
 
 
 def test_tiny_workflow_tracks_one_run_per_rule_and_wildcards(tiny_run):
