@@ -116,11 +116,14 @@ def test_readme_own_data_example_dry_runs_its_default_target(tmp_path, eegbci_ro
 
 
 def test_real_bids_workflow(tmp_path, eegbci_root):
-    """The README's own-data example, run as written: its default target (`all`)."""
+    """The README's own-data example as written, through the EEG and motion stages (the dry
+    run above covers the whole default target; motion generation and control have their own
+    tests on the tiny run)."""
     config = readme_eeg_config(eegbci_root)
     configfile = tmp_path / "my_eeg.yaml"
     configfile.write_text(json.dumps(config))
-    done = snakemake(tmp_path, "--configfile", str(configfile))
+    done = snakemake(tmp_path, "results/reports/sub-001.html", "results/eeg/accuracy_table.tsv",
+                     "results/motion/retarget_summary.tsv", "--configfile", str(configfile))
     assert done.returncode == 0, done.stderr[-3000:]
     html = (tmp_path / "results/reports/sub-001.html").read_text()
     assert "PowerLineFrequency 60.0 Hz" in html
