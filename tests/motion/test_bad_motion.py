@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import shutil
 import subprocess
 import sys
@@ -56,18 +57,26 @@ def test_nan_cmu_bvh_through_the_cli_is_one_line(tmp_path):
         values = lines[row].split()
         values[:3] = ["nan"] * 3
         lines[row] = " ".join(values)
-    path = tmp_path / "walking_nan.bvh"
+    path = tmp_path / "bvh" / "walking_nan.bvh"
+    path.parent.mkdir()
     path.write_text("\n".join(lines) + "\n")
+    (path.parent / "INDEX.tsv").write_text("file\tkeyword\nwalking_nan.bvh\twalking\n")
+    from e2h.config import load_config
+
+    config = load_config(overrides={
+        "results_dir": str(tmp_path / "results"),
+        "vocabulary": {"words": ["walking", "strolling"], "subset6": ["walking", "strolling"],
+                       "motion": {"strolling": "walking"}},
+        "motion": {"source": "bvh", "bvh_root": str(path.parent)}})
     done = subprocess.run([sys.executable, "-m", "e2h.cli", "import-motion", "--config-json",
-                           "{}", "--source", str(path), "--kind", "bvh", "--keyword", "walking",
-                           "--name", "w", "--out", str(tmp_path / "w.npz")],
+                           json.dumps(config), "--batch", "b000"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 2
     errors = [ln for ln in done.stderr.splitlines() if "error:" in ln]
     assert errors == [f"e2h import-motion: error: {path}: MOTION frame 0 channel Hips Xposition: "
                       "non-finite value nan (6 non-finite values in 2 frames; frames count "
                       "from 0)"]
-    assert "Traceback" not in done.stderr and not (tmp_path / "w.npz").exists()
+    assert "Traceback" not in done.stderr and not (tmp_path / "results").exists()
 
 
 def test_nan_amass_names_frame_and_joint(tmp_path):
