@@ -165,4 +165,4 @@ def test_cli_refuses_a_batch_the_config_does_not_have(tmp_path):
         [sys.executable, "-m", "e2h.cli", "retarget", "--config-json", json.dumps(config),
          "--batch", "b007"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
-    assert "--batch: 'b007' is not a batch of this config (b000)" in result.stderr
+    assert "--batch: 'b007' is not a batch of this config (b000, b001)" in result.stderr
