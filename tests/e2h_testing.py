@@ -41,3 +41,15 @@ def readme_block(marker: str) -> str:
         if marker in body.splitlines()[0] if body else False:
             return body
     raise LookupError(f"README.md has no code block starting with {marker!r}")
+
+
+def bvh_folder_config(bvh_root: Path, results_dir: Path) -> dict:
+    """A validated config whose motion source is the BVH folder ``bvh_root`` (INDEX.tsv of
+    walking clips), for a two-word vocabulary that maps both words to walking."""
+    from e2h.config import load_config
+
+    return load_config(overrides={
+        "results_dir": str(results_dir),
+        "vocabulary": {"words": ["walking", "strolling"], "subset6": ["walking", "strolling"],
+                       "motion": {"strolling": "walking"}},
+        "motion": {"source": "bvh", "bvh_root": str(bvh_root)}})

@@ -61,13 +61,9 @@ def test_nan_cmu_bvh_through_the_cli_is_one_line(tmp_path):
     path.parent.mkdir()
     path.write_text("\n".join(lines) + "\n")
     (path.parent / "INDEX.tsv").write_text("file\tkeyword\nwalking_nan.bvh\twalking\n")
-    from e2h.config import load_config
+    from e2h_testing import bvh_folder_config
 
-    config = load_config(overrides={
-        "results_dir": str(tmp_path / "results"),
-        "vocabulary": {"words": ["walking", "strolling"], "subset6": ["walking", "strolling"],
-                       "motion": {"strolling": "walking"}},
-        "motion": {"source": "bvh", "bvh_root": str(path.parent)}})
+    config = bvh_folder_config(path.parent, tmp_path / "results")
     done = subprocess.run([sys.executable, "-m", "e2h.cli", "import-motion", "--config-json",
                            json.dumps(config), "--batch", "b000"],
                           capture_output=True, text=True, timeout=300)

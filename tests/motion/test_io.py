@@ -136,17 +136,13 @@ def test_not_an_npz_is_a_clear_error(tmp_path):
 
 
 def test_cli_prints_one_line_for_a_malformed_bvh(tmp_path):
-    from e2h.config import load_config
+    from e2h_testing import bvh_folder_config
 
     bad = tmp_path / "bvh" / "broken.bvh"
     bad.parent.mkdir()
     bad.write_text("HIERARCHY\nROOT Hips\n{\n  OFFSET 0 0\n")
     (bad.parent / "INDEX.tsv").write_text("file\tkeyword\nbroken.bvh\twalking\n")
-    config = load_config(overrides={
-        "results_dir": str(tmp_path / "results"),
-        "vocabulary": {"words": ["walking", "strolling"], "subset6": ["walking", "strolling"],
-                       "motion": {"strolling": "walking"}},
-        "motion": {"source": "bvh", "bvh_root": str(bad.parent)}})
+    config = bvh_folder_config(bad.parent, tmp_path / "results")
     result = subprocess.run(
         [sys.executable, "-m", "e2h.cli", "import-motion", "--config-json", json.dumps(config),
          "--batch", "b000"], capture_output=True, text=True, timeout=120)
