@@ -7,6 +7,7 @@ include: "workflow/rules/eeg.smk"
 include: "workflow/rules/decode.smk"
 include: "workflow/rules/motion.smk"
 include: "workflow/rules/control.smk"
+include: "workflow/rules/closedloop.smk"
 include: "workflow/rules/report.smk"
 
 

@@ -20,6 +20,8 @@ COMMAND_MODULES = (
     "e2h.motion.commands",
     "e2h.control.commands",
     "e2h.motion.generate_commands",
+    "e2h.closedloop.commands",
+    "e2h.closedloop.report",
     "e2h.report",
 )
 

@@ -111,7 +111,56 @@ def build_subject_report(subject: str, fragment_dirs: list[Path], out_html: Path
     return out_html
 
 
+SUMMARY_SECTIONS = ("Decoding", "Closed loop", "Motion generation", "Control")
+
+
+def _tsv_html(path: Path, float_format: str = "{:.3f}") -> str:
+    table = pd.read_csv(path, sep="\t", keep_default_na=False, na_values=["nan", "NaN"])
+    return table.to_html(index=False, float_format=float_format.format, border=0,
+                         classes="table table-sm", na_rep="NaN")
+
+
+def build_summary_report(accuracy_table: Path, closed_loop_summary: Path,
+                         closed_loop_markdown: Path, closed_loop_curve: Path,
+                         generation_eval: Path, control_evals: list[Path], subjects: list[str],
+                         out_html: Path) -> Path:
+    """The across-subject report: the accuracy table, the closed-loop summary and curves, the
+    motion-generation table and the control eval tables, one section each."""
+    import mne
+
+    report = mne.Report(title="E2H — summary across subjects", verbose=False)
+    links = " ".join(f'<a href="sub-{s}.html">sub-{s}</a>' for s in subjects)
+    report.add_html(f"<p>Per-subject reports: {links}</p>", title="Subjects", section="Decoding",
+                    tags=("decoding",))
+    report.add_html(_tsv_html(accuracy_table), title="Accuracy table (held-out, per subject)",
+                    section="Decoding", tags=("decoding",))
+    note = closed_loop_markdown.read_text().splitlines()[0]
+    report.add_html(f"<p>{note}</p>" + _tsv_html(closed_loop_summary),
+                    title="Closed-loop summary", section="Closed loop", tags=("closed-loop",))
+    report.add_image(closed_loop_curve, title="Success vs time budget (mean over subjects)",
+                     section="Closed loop", tags=("closed-loop",))
+    report.add_html(_tsv_html(generation_eval), title="Real vs reconstruction vs generated",
+                    section="Motion generation", tags=("motion-generation",))
+    for path in control_evals:
+        report.add_html(_tsv_html(path), title=f"Policy {path.parent.name}: eval per keyword",
+                        section="Control", tags=("control",))
+    with atomic_path(out_html) as tmp:
+        report.save(tmp, overwrite=True, open_browser=False, verbose=False)
+    return out_html
+
+
 def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("summary-report", help="assemble the across-subject HTML report")
+    add_config_argument(p)
+    p.add_argument("--accuracy-table", required=True, type=Path)
+    p.add_argument("--closed-loop-summary", required=True, type=Path)
+    p.add_argument("--closed-loop-curve", required=True, type=Path)
+    p.add_argument("--generation-eval", required=True, type=Path)
+    p.add_argument("--control-evals", required=True, type=Path, nargs="+")
+    p.add_argument("--subjects", required=True, nargs="+")
+    p.add_argument("--out", required=True, type=Path)
+    p.set_defaults(func=_run_summary_report)
+
     p = subparsers.add_parser("subject-report", help="assemble the per-subject HTML report")
     add_config_argument(p)
     p.add_argument("--subject", required=True)
@@ -129,3 +178,15 @@ def _run_subject_report(args: argparse.Namespace) -> int:
             params={"sections": ",".join(sections)}, artifacts=[out])
     return 0
 
+
+
+def _run_summary_report(args: argparse.Namespace) -> int:
+    from e2h.tracking import RunKey, log_run
+
+    out = build_summary_report(args.accuracy_table, args.closed_loop_summary,
+                               args.closed_loop_summary.with_suffix(".md"),
+                               args.closed_loop_curve, args.generation_eval, args.control_evals,
+                               args.subjects, args.out)
+    log_run(args.config, RunKey("summary_report"), params={"subjects": ",".join(args.subjects)},
+            artifacts=[out])
+    return 0

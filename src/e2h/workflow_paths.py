@@ -179,6 +179,45 @@ class WorkflowPaths:
         return ([self.generated_clip(n) for n in names]
                 + [self.robot_generated_clip(n) for n in names] + [self.generation_eval])
 
+    # --- closed loop ----------------------------------------------------------------------------
+    @property
+    def closedloop_dir(self) -> Path:
+        return self.results / "closedloop"
+
+    @property
+    def executions_table(self) -> Path:
+        """Measured executions of the generated clips (policy in MuJoCo + judge verdict)."""
+        return self.closedloop_dir / "executions.tsv"
+
+    @property
+    def executions_dir(self) -> Path:
+        """Executed robot trajectories (one npz per clip × rollout)."""
+        return self.closedloop_dir / "executions"
+
+    @property
+    def generation_latency(self) -> Path:
+        return self.closedloop_dir / "generation_latency.json"
+
+    def closed_loop(self, subject: str, vocab: str, strategy: str) -> Path:
+        return self.closedloop_dir / f"sub-{subject}_vocab-{vocab}_{strategy}.json"
+
+    @property
+    def closed_loop_summary(self) -> Path:
+        """summary.tsv (+ .md, and success_vs_budget.png beside it)."""
+        return self.closedloop_dir / "summary.tsv"
+
+    @property
+    def closed_loop_curve(self) -> Path:
+        return self.closedloop_dir / "success_vs_budget.png"
+
+    def closed_loop_report(self, subject: str) -> Path:
+        """Report fragment of the closed loop (summary, curves, renders of attempts)."""
+        return self.closedloop_dir / f"sub-{subject}" / "report"
+
+    @property
+    def summary_report(self) -> Path:
+        return self.results / "reports" / "summary.html"
+
     @property
     def stage_config_dir(self) -> Path:
         """The configuration each job was given (JSON files named by content hash)."""

@@ -146,6 +146,7 @@ def report_fragments(wildcards):
     if PATHS.is_synthetic:
         fragments.append(PATHS.preprocess_validation_report(wildcards.subject))
     fragments.append(PATHS.decoding_report(wildcards.subject))
+    fragments.append(PATHS.closed_loop_report(wildcards.subject))
     return fragments
 
 
@@ -154,4 +155,5 @@ def all_targets():
     targets = [PATHS.subject_report(s) for s in SUBJECTS] + [PATHS.accuracy_table]
     if PATHS.is_synthetic:
         targets += [PATHS.synth_oracle_table, PATHS.preprocess_validation_table]
-    return targets + motion_targets() + generation_targets() + control_targets()
+    return (targets + motion_targets() + generation_targets() + control_targets()
+            + closedloop_targets() + [PATHS.summary_report])

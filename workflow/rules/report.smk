@@ -20,3 +20,32 @@ rule subject_report:
     shell:
         "e2h subject-report --config-json {params.cfg} --subject {wildcards.subject}"
         " --fragments {input} --out {output} > {log} 2>&1"
+
+
+rule summary_report:
+    input:
+        accuracy=PATHS.accuracy_table,
+        closed_loop=PATHS.closed_loop_summary,
+        closed_loop_md=PATHS.closed_loop_summary.with_suffix(".md"),
+        curve=PATHS.closed_loop_curve,
+        generation=PATHS.generation_eval,
+        control=[CONTROL_DIR / p / "eval.tsv" for p in POLICIES],
+    output:
+        PATHS.summary_report,
+    params:
+        cfg=stage_config(),
+        subjects=SUBJECTS,
+    log:
+        "logs/summary_report.log",
+    benchmark:
+        "benchmarks/summary_report.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+    conda:
+        "../../envs/report.yaml"
+    shell:
+        "e2h summary-report --config-json {params.cfg} --accuracy-table {input.accuracy}"
+        " --closed-loop-summary {input.closed_loop} --closed-loop-curve {input.curve}"
+        " --generation-eval {input.generation} --control-evals {input.control}"
+        " --subjects {params.subjects} --out {output} > {log} 2>&1"

@@ -829,3 +829,54 @@ properties:
           height: {description: "Render height, px.", type: integer, minimum: 16, default: 240}
           fps: {description: "GIF frame rate.", type: integer, minimum: 1, maximum: 50, default: 25}
           max_seconds: {description: "Longest render, s.", type: number, exclusiveMinimum: 0, default: 4.0}
+
+  closedloop:
+    description: >
+      The closed loop with neural feedback (src/e2h/closedloop): per subject × vocabulary ×
+      strategy, episodes of an intended keyword; each attempt draws a held-out EEG trial of it
+      (the decoder's out-of-fold probabilities), the strategy picks a keyword, the robot executes
+      a generated clip of its motion with the control policy (measured executions, rule
+      execute_motions) and the motion judge rates the executed motion; the subject retries until
+      success or the time budget runs out.
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      decoders:
+        description: Decoders whose held-out trials drive the loop (each must be in decoder.decoders); chance is the floor to beat.
+        type: array
+        items: {type: string}
+        minItems: 1
+        default: [conformer, chance]
+      strategies:
+        description: Retry strategies; naive = independent attempts (the paper), feedback_aware = rejected keywords down-weighted, evidence accumulated across attempts.
+        type: array
+        items: {type: string, enum: [naive, feedback_aware]}
+        minItems: 1
+        default: [naive, feedback_aware]
+      budget_s: {description: "Time budget of one intent (the paper's 3 minutes), s.", type: number, exclusiveMinimum: 0, default: 180.0}
+      episodes_per_intent: {description: "Episodes per intended keyword, subject, vocabulary, strategy and decoder.", type: integer, minimum: 1, default: 10}
+      rollouts_per_clip: {description: "Measured executions (MuJoCo rollouts with the evaluation's randomisation) per generated clip.", type: integer, minimum: 1, default: 2}
+      protocol:
+        description: The attempt's fixed timing, s; null keys → the synthetic protocol (synth.eeg.protocol fixation_s, cue_s, speech_s).
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          fixation_s: {type: [number, "null"], minimum: 0, default: null}
+          cue_s: {type: [number, "null"], minimum: 0, default: null}
+          thinking_s: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+      feedback_aware:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          reject_weight: {description: "Likelihood factor per rejection of a keyword, in (0, 1] (1 = rejections ignored).", type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1}
+          memory: {description: "Attempts whose evidence accumulates (null: all of the episode's).", type: [integer, "null"], minimum: 1, default: null}
+      report:
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          attempts: {description: "Attempts of one example episode rendered in the subject report.", type: integer, minimum: 1, default: 3}
+          frames: {description: "Frames per rendered attempt.", type: integer, minimum: 1, default: 5}

@@ -374,3 +374,41 @@ def _numeric_attributes(estimator, prefix: str = "") -> dict[str, torch.Tensor]:
             for index, (_, csp) in enumerate(value):
                 out |= _numeric_attributes(csp, f"{prefix}band{index}.")
     return out
+
+
+def inference_seconds(features: FeatureSet | Path | str, decoder: str, vocab: str,
+                      config: Mapping[str, Any], state: Mapping[str, torch.Tensor] | None = None,
+                      repeats: int = 20) -> float:
+    """Median wall time (s, one thread as configured by the caller) of decoding one trial:
+    input scaling + forward pass of the final model (neural decoders; ``state`` is its
+    ``model.pt``), or ``predict_proba`` of the pipeline refitted on every trial (sklearn
+    decoders, whose saved attributes are not a loadable estimator). Feature extraction (the
+    wavelet transform of the epoch) is not included."""
+    import time
+
+    features = as_feature_set(features)
+    _, keywords, y, inputs = _vocab_arrays(features, decoder, vocab, config)
+    one = inputs[:1]
+    if decoder in NEURAL:
+        scaler = input_scaler(decoder, config).fit(inputs)
+        model = build_neural(decoder, scaler.transform(inputs), len(keywords),
+                             features.epochs_sfreq, config, scaler)
+        if state is not None:
+            model.load_state_dict({k: v for k, v in state.items()
+                                   if k in model.state_dict()})
+
+        def run() -> None:
+            predict_proba(model, scaler.transform(one))
+    else:
+        model = build_sklearn(decoder, len(keywords), features.epochs_sfreq, config,
+                              int(config["seed"])).fit(inputs, y)
+
+        def run() -> None:
+            model.predict_proba(one)
+    run()
+    times = []
+    for _ in range(int(repeats)):
+        start = time.perf_counter()
+        run()
+        times.append(time.perf_counter() - start)
+    return float(np.median(times))

@@ -1,0 +1,172 @@
+"""What the robot does with a decoded keyword, measured in MuJoCo and rated by the motion judge.
+
+For every motion keyword, each generated robot clip (``results/motion/robot_generated/``) is
+executed ``rollouts`` times by the control policy that executes the keyword (the policy trained on
+it, else the default policy: one policy for keywords it never saw is what a deployed robot
+has), with the evaluation's randomisation on, from the clip's first frame until the clip ends or
+the robot falls. The executed joint trajectory is saved as a robot clip (``qpos`` at the policy
+rate) and judged through the same path as ``e2h judge-motion --robot``.
+
+The closed-loop episodes then *sample* these measured executions (uniformly over the keyword's
+clips × rollouts) instead of simulating every attempt again: thousands of attempts cost seconds,
+and every outcome an episode uses was simulated and judged. Each row records the execution time
+the subject waits for (the clip's duration, or until the fall), the verdict and its probability.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from e2h.errors import E2HInputError
+
+EXECUTION_COLUMNS = ("keyword", "clip", "rollout", "policy", "policy_trained_on_keyword",
+                     "fell", "executed_s", "clip_s", "judged", "judged_p", "keyword_p", "file")
+
+
+@dataclass(frozen=True)
+class Execution:
+    """One measured execution of a clip of ``keyword``."""
+
+    keyword: str
+    clip: str
+    rollout: int
+    fell: bool
+    executed_s: float
+    judged: str
+    file: str
+
+
+def rollout_qpos(env, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: int
+                 ) -> tuple[np.ndarray, bool]:
+    """qpos trajectory (T, nq) at the policy rate of one episode from the clip's first frame,
+    and whether it ended in a fall."""
+    obs, _ = env.reset(seed=seed, options={"clip": clip, "frame": 0, "init_noise": 0.0})
+    trace = [env.data.qpos.copy()]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(act(obs))
+        trace.append(env.data.qpos.copy())
+        if terminated or truncated:
+            return np.asarray(trace), bool(terminated)
+
+
+def save_executed(path: Path, qpos: np.ndarray, fps: float, keyword: str, name: str,
+                  robot: str, fell: bool) -> None:
+    from e2h.io_utils import atomic_path
+
+    with atomic_path(path) as tmp:
+        np.savez(tmp, qpos=qpos, fps=np.float64(fps), keyword=np.str_(keyword),
+                 name=np.str_(name), robot=np.str_(robot), source=np.str_("executed"),
+                 fell=np.bool_(fell))
+
+
+def judge_file(judge, robot_kinematics, path: Path) -> tuple[str, np.ndarray]:
+    """(predicted keyword, probabilities (K,)) of an executed robot clip; ``"none"`` when it is
+    too short for the judge (a fall in the first few frames)."""
+    from e2h.motion.judge import load_robot_points
+
+    try:
+        clip = load_robot_points(path, judge.names, robot_kinematics)
+    except E2HInputError:
+        return "none", np.zeros(len(judge.keywords))
+    _, probs = judge.judge(clip.points)
+    return judge.keywords[int(np.argmax(probs))], probs
+
+
+def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[str, Any],
+                       policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
+                       make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
+                       judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
+                       robot_name: str) -> list[dict[str, Any]]:
+    """Execute every clip of every keyword ``rollouts`` times; one row per execution.
+
+    Args:
+        clips: motion keyword → its generated robot clip files.
+        policies: policy name → SB3 model.
+        policy_of: motion keyword → the policy name that executes it.
+        trained_on: motion keyword → whether that policy trained on the keyword.
+        make_env: references → a TienKungEnv over them (randomisation as evaluation).
+        load_refs: clip files → control references at the policy rate.
+    """
+    rows = []
+    for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
+        refs = load_refs(list(paths))
+        env = make_env(refs)
+        model = policies[policy_of[keyword]]
+
+        def act(obs, model=model):
+            return model.predict(obs, deterministic=True)[0]
+
+        try:
+            for c_index, ref in enumerate(refs):
+                for r in range(int(rollouts)):
+                    qpos, fell = rollout_qpos(env, act, c_index,
+                                              seed + 10_000 * k_index + 100 * c_index + r)
+                    path = out_dir / f"{ref.name}_r{r}.npz"
+                    save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
+                    judged, probs = judge_file(judge, robot_kinematics, path)
+                    p_keyword = (float(probs[judge.keywords.index(keyword)])
+                                 if keyword in judge.keywords else float("nan"))
+                    rows.append({
+                        "keyword": keyword, "clip": ref.name, "rollout": r,
+                        "policy": policy_of[keyword],
+                        "policy_trained_on_keyword": bool(trained_on[keyword]),
+                        "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
+                        "clip_s": ref.duration, "judged": judged,
+                        "judged_p": float(probs.max()) if probs.size else float("nan"),
+                        "keyword_p": p_keyword, "file": path.name})
+        finally:
+            env.close()
+    return rows
+
+
+def generation_latency(generator, keywords: Sequence[str], seed: int,
+                       options: Mapping[str, Any]) -> dict[str, float]:
+    """Seconds the LM + decoder take to generate one clip of each keyword (one sample, timed)."""
+    from e2h.motion.generate import description, keyword_seed
+
+    out = {}
+    for index, keyword in enumerate(keywords):
+        start = time.perf_counter()
+        generator.generate(description(keyword), 1, keyword_seed(seed, index), options)
+        out[keyword] = time.perf_counter() - start
+    return out
+
+
+class ExecutionTable:
+    """The measured executions, sampled by the episodes."""
+
+    def __init__(self, rows: pd.DataFrame, generation_s: Mapping[str, float]):
+        self.rows = rows
+        self.generation_s = dict(generation_s)
+        self._by_keyword = {k: [Execution(k, r.clip, int(r.rollout), bool(r.fell),
+                                          float(r.executed_s), str(r.judged), str(r.file))
+                                for r in g.itertuples()]
+                            for k, g in rows.groupby("keyword")}
+
+    @classmethod
+    def read(cls, table: Path | str, latency: Mapping[str, float]) -> ExecutionTable:
+        table = Path(table)
+        rows = pd.read_csv(table, sep="\t", keep_default_na=False)
+        missing = [c for c in EXECUTION_COLUMNS if c not in rows.columns]
+        if missing:
+            raise E2HInputError(table, missing[0], "missing column")
+        rows["fell"] = rows["fell"].astype(str).str.lower().isin(("true", "1"))
+        return cls(rows, latency)
+
+    @property
+    def keywords(self) -> list[str]:
+        return sorted(self._by_keyword)
+
+    def sample(self, keyword: str, rng: np.random.Generator) -> Execution | None:
+        """A measured execution of ``keyword``, or None when no clip of it was generated."""
+        options = self._by_keyword.get(keyword)
+        if not options:
+            return None
+        return options[int(rng.integers(len(options)))]

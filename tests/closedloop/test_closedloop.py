@@ -1,0 +1,169 @@
+"""Closed-loop units: trial pool, strategies, episodes, metrics, summary (no MuJoCo needed)."""
+
+from __future__ import annotations
+
+import numpy as np
+import pandas as pd
+import pytest
+
+from e2h.closedloop.commands import PAPER_SUCCESS, policy_assignment, summary_rows
+from e2h.closedloop.episode import AttemptTiming, classify, run_episode
+from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable
+from e2h.closedloop.metrics import budget_grid, success_curve, summarize
+from e2h.closedloop.strategies import FeedbackAwareStrategy, NaiveStrategy, make_strategy
+from e2h.closedloop.trials import TrialPool
+from e2h.errors import E2HInputError
+
+WORDS = ["running", "jumping", "walking"]
+MOTION_OF = {w: w for w in WORDS}
+TIMING = AttemptTiming(fixation_s=1.5, cue_s=0.5, thinking_s=1.5, decode_s=0.01)
+
+
+def predictions(path, proba: np.ndarray, truth: list[str]):
+    table = pd.DataFrame(proba, columns=[f"p_{w}" for w in WORDS])
+    table.insert(0, "true", truth)
+    table.insert(0, "trial_id", [f"t{i}" for i in range(len(truth))])
+    table["fold"] = 0
+    table.to_csv(path, sep="\t", index=False)
+    return path
+
+
+def executions(rows: list[dict], latency: float = 0.2) -> ExecutionTable:
+    frame = pd.DataFrame([{c: r.get(c, 0) for c in EXECUTION_COLUMNS} for r in rows])
+    return ExecutionTable(frame, {r["keyword"]: latency for r in rows})
+
+
+def perfect_robot() -> ExecutionTable:
+    return executions([{"keyword": w, "clip": f"{w}_0", "rollout": 0, "fell": False,
+                        "executed_s": 3.0, "judged": w, "file": f"{w}_0_r0.npz"} for w in WORDS])
+
+
+def test_trial_pool_reads_predictions_and_draws_without_replacement(tmp_path):
+    proba = np.eye(3)[[0, 0, 1, 2, 2, 2]]
+    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", proba,
+                                                  ["running", "running", "jumping", "walking",
+                                                   "walking", "walking"]))
+    assert pool.keywords == tuple(WORDS)
+    sampler = pool.sampler("walking", np.random.default_rng(0))
+    ids = [sampler.draw()[0] for _ in range(3)]
+    assert sorted(ids) == ["t3", "t4", "t5"]          # every trial once before any repeats
+    assert sampler.draw()[0] in {"t3", "t4", "t5"}
+
+
+def test_trial_pool_names_the_file_and_column(tmp_path):
+    path = tmp_path / "bad.tsv"
+    pd.DataFrame({"true": ["running"], "p_running": [np.nan]}).to_csv(path, sep="\t",
+                                                                      index=False)
+    with pytest.raises(E2HInputError, match="bad.tsv: row 0"):
+        TrialPool.from_predictions(path)
+    pd.DataFrame({"true": ["x"], "score": [1.0]}).to_csv(path, sep="\t", index=False)
+    with pytest.raises(E2HInputError, match="p_<keyword>"):
+        TrialPool.from_predictions(path)
+
+
+def test_naive_acts_on_the_current_trial_only():
+    history = [np.array([0.1, 0.8, 0.1]), np.array([0.5, 0.2, 0.3])]
+    assert NaiveStrategy().choose(history, rejected=[1]) == 0
+    assert NaiveStrategy().choose(history[:1], rejected=[1]) == 1   # ignores rejections
+
+
+def test_feedback_aware_accumulates_evidence_and_downweights_rejections():
+    strategy = FeedbackAwareStrategy(reject_weight=0.1)
+    # Two weak trials for class 0 outweigh one moderately confident trial for class 2.
+    history = [np.array([0.6, 0.1, 0.3]), np.array([0.6, 0.1, 0.3]),
+               np.array([0.3, 0.1, 0.6])]
+    assert strategy.choose(history, rejected=[]) == 0
+    assert NaiveStrategy().choose(history, rejected=[]) == 2
+    # A rejection of class 0 (factor 0.1) flips the choice.
+    assert strategy.choose(history, rejected=[0]) == 2
+    with pytest.raises(ValueError, match="reject_weight"):
+        FeedbackAwareStrategy(reject_weight=0.0)
+    with pytest.raises(ValueError, match="unknown strategy"):
+        make_strategy("psychic")
+
+
+@pytest.mark.parametrize(("decoded", "fell", "judged", "outcome"), [
+    ("running", False, "running", "success"),
+    ("jumping", False, "jumping", "decoding"),
+    ("jumping", True, None, "decoding"),
+    ("running", True, "running", "fell"),
+    ("running", False, "walking", "wrong_motion"),
+    ("running", None, None, "no_motion"),
+])
+def test_attempt_outcomes(decoded, fell, judged, outcome):
+    assert classify(decoded, "running", fell, judged) == outcome
+
+
+def test_episode_stops_at_success_and_at_the_budget(tmp_path):
+    always_wrong = np.tile([0.1, 0.8, 0.1], (5, 1))
+    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", always_wrong,
+                                                  ["running"] * 5))
+    rng = np.random.default_rng(0)
+    naive = run_episode("running", WORDS, MOTION_OF, pool.sampler("running", rng),
+                        NaiveStrategy(), perfect_robot(), TIMING, 60.0, rng)
+    per_attempt = TIMING.protocol_s + TIMING.decode_s + 0.2 + 3.0
+    assert not naive.success
+    assert len(naive.attempts) == int(60.0 // per_attempt)       # budget, not a count
+    assert naive.attempts[-1].ends_at_s <= 60.0
+    assert all(a.outcome == "decoding" for a in naive.attempts)
+    # Feedback-aware gives up on the rejected keyword and reaches the intent.
+    rng = np.random.default_rng(0)
+    aware = run_episode("running", WORDS, MOTION_OF, pool.sampler("running", rng),
+                        FeedbackAwareStrategy(reject_weight=0.01), perfect_robot(), TIMING,
+                        60.0, rng)
+    assert aware.success
+    assert aware.attempts[-1].decoded == "running"
+    assert aware.time_to_success_s == pytest.approx(aware.attempts[-1].ends_at_s)
+
+
+def test_execution_failures_are_separated_from_decoding_failures(tmp_path):
+    right = np.tile([0.9, 0.05, 0.05], (4, 1))
+    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", right, ["running"] * 4))
+    falls = executions([{"keyword": "running", "clip": "running_0", "rollout": 0, "fell": True,
+                         "executed_s": 1.0, "judged": "running", "file": "x.npz"}])
+    rng = np.random.default_rng(0)
+    episode = run_episode("running", WORDS, MOTION_OF, pool.sampler("running", rng),
+                          NaiveStrategy(), falls, TIMING, 30.0, rng)
+    summary = summarize([episode])
+    assert summary["success_rate"] == 0.0
+    assert summary["attempt_top1"] == 1.0
+    assert summary["fail_fell"] == 1.0 and summary["fail_decoding"] == 0.0
+    assert summary["exec_success_given_decoded"] == 0.0
+
+
+def test_success_curve_is_monotone_and_reaches_the_success_rate(tmp_path):
+    proba = np.random.default_rng(1).dirichlet(np.ones(3), size=30)
+    truth = [WORDS[i % 3] for i in range(30)]
+    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", proba, truth))
+    episodes = []
+    for i, intent in enumerate(pool.intents() * 4):
+        rng = np.random.default_rng(i)
+        episodes.append(run_episode(intent, WORDS, MOTION_OF, pool.sampler(intent, rng),
+                                    NaiveStrategy(), perfect_robot(), TIMING, 40.0, rng))
+    budgets = budget_grid(40.0)
+    curve = success_curve(episodes, budgets)
+    assert np.all(np.diff(curve) >= 0)
+    assert curve[0] == 0.0
+    assert curve[-1] == pytest.approx(summarize(episodes)["success_rate"])
+
+
+def test_policy_assignment_prefers_the_policy_trained_on_the_keyword():
+    policy_of, trained = policy_assignment(["running", "waving"],
+                                           {"multi": ["running", "walking"]})
+    assert policy_of == {"running": "multi", "waving": "multi"}
+    assert trained == {"running": True, "waving": False}
+
+
+def test_summary_rows_add_a_mean_row_per_condition():
+    def result(subject, success):
+        summary = {k: 0.5 for k in ("success_rate", "attempt_top1", "first_attempt_top1")}
+        summary |= {"success_rate": success, "episodes": 3.0}
+        episodes = [{"intent": w, "attempts": []} for w in WORDS]
+        return {"subject": subject, "vocab": "6", "strategy": "naive",
+                "decoders": {"conformer": {"summary": summary, "episodes": episodes}}}
+
+    rows = summary_rows([result("01", 0.2), result("02", 0.6)])
+    mean = [r for r in rows if r["subject"] == "mean"]
+    assert len(mean) == 1 and mean[0]["success_rate"] == pytest.approx(0.4)
+    assert mean[0]["n_words"] == 3
+    assert set(PAPER_SUCCESS) == {"6", "24"}
