@@ -50,6 +50,40 @@ def test_tiny_workflow_outputs(tiny_run):
     assert "walking_00" not in logged["b000"]
 
 
+def test_tiny_workflow_closes_the_loop(tiny_run):
+    """Every subject × vocabulary × strategy × decoder has a closed-loop row; the subject report
+    has the closed-loop section with renders of attempts; the summary report has its sections."""
+    config = load_config(overrides={"preset": "tiny"})
+    loop = config["closedloop"]
+    summary = pd.read_csv(tiny_run / "results/closedloop/summary.tsv", sep="\t",
+                          dtype={"subject": str, "vocab": str})
+    per_subject = summary[summary["subject"] != "mean"]
+    assert len(per_subject) == 2 * 2 * len(loop["strategies"]) * len(loop["decoders"])
+    assert set(summary["subject"]) == {"01", "02", "mean"}
+    assert summary["success_rate"].between(0, 1).all()
+    result = json.loads((tiny_run / "results/closedloop/sub-01_vocab-6_naive.json").read_text())
+    episodes = result["decoders"]["conformer"]["episodes"]
+    assert len(episodes) == 6 * loop["episodes_per_intent"]
+    for episode in episodes:  # every attempt ends inside the budget; success ends the episode
+        ends = [a["ends_at_s"] for a in episode["attempts"]]
+        assert all(e <= result["budget_s"] for e in ends) and ends == sorted(ends)
+        outcomes = [a["outcome"] for a in episode["attempts"]]
+        assert "success" not in outcomes[:-1]
+        assert episode["success"] == (outcomes[-1:] == ["success"])
+    executions = pd.read_csv(tiny_run / "results/closedloop/executions.tsv", sep="\t")
+    assert len(executions) == 6 * loop["rollouts_per_clip"]
+    for name in executions["file"]:
+        assert (tiny_run / "results/closedloop/executions" / name).is_file()
+    html = (tiny_run / "results/reports/sub-01.html").read_text()
+    assert "Closed-loop results" in html and "Success vs time budget" in html
+    assert "Attempt 1" in html
+    overview = (tiny_run / "results/reports/summary.html").read_text()
+    for section in ("Accuracy table", "Closed-loop summary", "Real vs reconstruction",
+                    "eval per keyword"):
+        assert section in overview
+    assert len(_active_runs(tiny_run, stage="closed_loop")) == 2 * 2 * len(loop["strategies"])
+
+
 def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):
     """Under umask 022 every output is 0644 and every folder 0755 (not the temp files' 0600)."""
     private = []

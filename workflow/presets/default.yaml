@@ -47,3 +47,8 @@ decoder:
 control:
   ppo: {total_timesteps: 30000, n_envs: 2, n_steps: 512, batch_size: 256, n_epochs: 5}
   eval: {episodes: 2, randomize: true}
+# Closed loop: 10 episodes per intent (60 / 240 per subject, strategy and decoder for 6 / 24
+# words), 2 measured executions (MuJoCo rollouts, randomisation on) per generated clip.
+closedloop:
+  episodes_per_intent: 10
+  rollouts_per_clip: 2

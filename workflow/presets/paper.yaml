@@ -48,3 +48,6 @@ control:
         learning_rate: 2.0e-4, gamma: 0.97}
   eval: {episodes: 10, randomize: true}
   render: {max_seconds: 6.0}
+closedloop:
+  episodes_per_intent: 20
+  rollouts_per_clip: 4

@@ -44,3 +44,8 @@ control:
   feasibility: {passes: 2}
   eval: {episodes: 1, randomize: false}
   render: {width: 160, height: 120, fps: 10, max_seconds: 1.0}
+# Closed loop: 2 episodes per intent, 1 measured execution per generated clip.
+closedloop:
+  episodes_per_intent: 2
+  rollouts_per_clip: 1
+  report: {attempts: 2, frames: 3}
