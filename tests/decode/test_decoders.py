@@ -341,3 +341,23 @@ def test_feature_subset_cuts_every_per_trial_array(easy_features):
     assert len(part.y) == int(keep.sum()) == len(part.trial_id) == len(part.X)
     assert part.epochs.shape[0] == part.cov.shape[0] == part.rest_cov.shape[0] == len(part.y)
     assert part.keywords is easy_features.keywords  # per-recording fields are shared
+
+
+def test_one_vs_rest_csp_finds_each_class_channel():
+    """Class k has extra variance on channel k: every class's filters load on its channel, the
+    features are K · n_components log-powers, and the FBCSP pipeline separates the classes."""
+    from e2h.decode.baselines import OneVsRestCSP, fbcsp_lda
+
+    rng = np.random.default_rng(0)
+    n_classes, n_chans = 5, 8
+    y = np.repeat(np.arange(n_classes), 12)
+    X = rng.normal(size=(len(y), n_chans, 100))
+    for k in range(n_classes):
+        X[y == k, k] *= 3.0
+    csp = OneVsRestCSP(n_components=2).fit(X, y)
+    assert csp.transform(X).shape == (len(y), n_classes * 2)
+    for k in range(n_classes):
+        top = csp.filters_[2 * k]  # the filter with most of class k's variance
+        assert int(np.argmax(np.abs(top))) == k
+    model = fbcsp_lda([[1.0, 40.0]], 100.0, 2).fit(X[::2], y[::2])
+    assert (model.predict(X[1::2]) == y[1::2]).mean() > 0.9

@@ -371,6 +371,7 @@ properties:
             maxItems: 2
             default: [8.0, 30.0]
           n_components: {description: "CSP spatial filters.", type: integer, minimum: 1, maximum: 64, default: 6}
+          multiclass: {description: "More than 2 classes: ovr = one-vs-rest CSP per class (n_components per class; Ang et al. 2012), ajd = MNE's joint diagonalisation of all classes (slow for 24). Two classes always use mne.decoding.CSP.", type: string, enum: [ovr, ajd], default: ovr}
       mne_csp:
         description: "MNE's CSP + LDA motor-imagery recipe (mne.decoding.CSP, no regularisation, plain LDA): the reference on real motor imagery."
         type: object
@@ -401,6 +402,7 @@ properties:
             minItems: 1
             default: [[4.0, 8.0], [8.0, 13.0], [13.0, 20.0], [20.0, 30.0], [30.0, 45.0]]
           n_components: {description: "CSP spatial filters per band.", type: integer, minimum: 1, maximum: 64, default: 4}
+          multiclass: {description: "More than 2 classes: ovr = one-vs-rest CSP per class (n_components per class; Ang et al. 2012), ajd = MNE's joint diagonalisation of all classes (slow for 24). Two classes always use mne.decoding.CSP.", type: string, enum: [ovr, ajd], default: ovr}
       train:
         description: Optimisation of the neural decoders (Conformer, EEGNet).
         type: object

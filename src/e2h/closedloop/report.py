@@ -19,12 +19,14 @@ from e2h.cli_args import add_config_argument
 
 log = logging.getLogger(__name__)
 
-TABLE_COLUMNS = {"vocab": "vocabulary", "n_words": "words", "decoder": "decoder",
+TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder",
                  "strategy": "strategy", "success_rate": "success within budget",
                  "attempt_top1": "attempt top-1", "first_attempt_top1": "first-attempt top-1",
                  "mean_attempts": "attempts", "mean_time_to_success_s": "time to success (s)",
                  "mean_attempt_s": "attempt (s)", "fail_decoding": "failed: decoding",
                  "fail_fell": "failed: fell", "fail_wrong_motion": "failed: wrong motion"}
+PERCENT_COLUMNS = ("success within budget", "attempt top-1", "first-attempt top-1",
+                   "failed: decoding", "failed: fell", "failed: wrong motion")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -79,11 +81,12 @@ def attempt_caption(attempt: Mapping[str, Any], intent: str) -> str:
 def subject_table(results: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
     from e2h.closedloop.commands import summary_rows
 
-    rows = [r for r in summary_rows(results) if r["subject"] != "mean"]
+    rows = [r | {"vocab": f"{r['n_words']} words ({r['vocab']})"}
+            for r in summary_rows(results) if r["subject"] != "mean"]
     table = pd.DataFrame(rows)[list(TABLE_COLUMNS)].rename(columns=TABLE_COLUMNS)
-    for column in ("success within budget", "attempt top-1", "first-attempt top-1",
-                   "failed: decoding", "failed: fell", "failed: wrong motion"):
-        table[column] = (100 * table[column]).map("{:.1f} %".format)
+    for column in PERCENT_COLUMNS:
+        table[column] = (100 * table[column]).map("{:.0f} %".format)
+    table["strategy"] = table["strategy"].str.replace("_", " ")
     return table
 
 
@@ -96,6 +99,7 @@ def run_closed_loop_report(args: argparse.Namespace) -> int:
     fragment = ReportFragment("Closed loop", order=70)
     budget = results[0]["budget_s"]
     fragment.add_table(subject_table(results), "closed_loop", "Closed-loop results",
+                       float_format="{:.1f}", na_rep="–",
                        caption=f"Episodes of every intent until the robot did the intended "
                                f"motion or {budget:g} s ran out (paper: 52.34 % for 6 words, "
                                f"38.22 % for 24). Failed attempts by first cause, as shares of "

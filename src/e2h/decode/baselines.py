@@ -69,36 +69,103 @@ class BandPass(BaseEstimator, TransformerMixin):
         return sosfiltfilt(sos, X, axis=-1).astype(np.float64)
 
 
-class FilterBankCSP(BaseEstimator, TransformerMixin):
-    """CSP log-variance features per band of a filter bank, concatenated."""
+class OneVsRestCSP(BaseEstimator, TransformerMixin):
+    """Multi-class CSP as one-vs-rest two-class problems (the FBCSP paper's multi-class scheme,
+    Ang et al. 2012), on (trials, channels, times) epochs → (trials, K · n_components)
+    log-powers.
 
-    def __init__(self, bands: Sequence[Sequence[float]] = ((8.0, 30.0),), sfreq: float = 125.0,
-                 n_components: int = 4):
-        self.bands, self.sfreq, self.n_components = bands, sfreq, n_components
+    Per class *k*: Ledoit–Wolf-shrunk covariances of the class's concatenated epochs (C_k) and
+    of the rest (their trial-weighted mean, C_rest), the generalised eigenvectors of
+    (C_k, C_k + C_rest), and the ``n_components // 2`` filters from each end of the spectrum
+    (most and least of class *k*'s variance). One eigendecomposition per class replaces MNE's
+    approximate joint diagonalisation of all classes (``_ajd_pham``, pure Python), which took
+    67 of 91 s of a 24-class 5-band fit measured here (384 trials × 64 channels × 250 samples).
+    """
+
+    def __init__(self, n_components: int = 4):
+        self.n_components = n_components
 
     def fit(self, X, y):
+        from scipy.linalg import eigh
+        from sklearn.covariance import ledoit_wolf
+
+        X = np.asarray(X, dtype=np.float64)
+        y = np.asarray(y)
+        self.classes_ = np.unique(y)
+        covs, counts = [], []
+        for k in self.classes_:
+            trials = X[y == k]
+            samples = trials.transpose(0, 2, 1).reshape(-1, X.shape[1])
+            covs.append(ledoit_wolf(samples - samples.mean(axis=0))[0])
+            counts.append(len(trials))
+        covs, counts = np.asarray(covs), np.asarray(counts, float)
+        half = max(1, self.n_components // 2)
+        filters = []
+        for index in range(len(self.classes_)):
+            rest = np.delete(np.arange(len(covs)), index)
+            c_rest = np.tensordot(counts[rest] / counts[rest].sum(), covs[rest], axes=1)
+            _, vectors = eigh(covs[index], covs[index] + c_rest)
+            filters.append(np.concatenate([vectors[:, -half:], vectors[:, :half]], axis=1).T)
+        self.filters_ = np.concatenate(filters, axis=0)
+        return self
+
+    def transform(self, X):
+        sources = np.einsum("fc,nct->nft", self.filters_, np.asarray(X, dtype=np.float64))
+        return np.log(np.mean(sources ** 2, axis=2))
+
+
+class FilterBankCSP(BaseEstimator, TransformerMixin):
+    """CSP log-variance features per band of a filter bank, concatenated.
+
+    Two classes: ``mne.decoding.CSP`` (Ledoit–Wolf). More: ``multiclass="ovr"``
+    (:class:`OneVsRestCSP`) or ``"ajd"`` (MNE's joint diagonalisation, mutual-information
+    component order; slow for many classes).
+    """
+
+    def __init__(self, bands: Sequence[Sequence[float]] = ((8.0, 30.0),), sfreq: float = 125.0,
+                 n_components: int = 4, multiclass: str = "ovr"):
+        self.bands, self.sfreq, self.n_components = bands, sfreq, n_components
+        self.multiclass = multiclass
+
+    def _csp(self, n_classes: int):
         from mne.decoding import CSP
 
+        if n_classes > 2 and self.multiclass == "ovr":
+            return OneVsRestCSP(self.n_components)
+        if self.multiclass not in ("ovr", "ajd"):
+            raise ValueError(f"multiclass must be ovr or ajd, got {self.multiclass!r}")
+        return CSP(n_components=self.n_components, reg="ledoit_wolf", log=True,
+                   component_order="mutual_info" if n_classes > 2 else "alternate")
+
+    def fit(self, X, y):
+        self.fit_transform(X, y)
+        return self
+
+    def fit_transform(self, X, y=None, **fit_params):
+        """Fit every band's CSP and return the features (each band is filtered once)."""
         self.steps_ = []
+        parts = []
         for band in self.bands:
             bandpass = BandPass(band, self.sfreq)
-            csp = CSP(n_components=self.n_components, reg="ledoit_wolf", log=True,
-                      component_order="mutual_info" if len(np.unique(y)) > 2 else "alternate")
-            csp.fit(bandpass.transform(X), y)
+            filtered = bandpass.transform(X)
+            csp = self._csp(len(np.unique(y)))
+            parts.append(csp.fit(filtered, y).transform(filtered))
             self.steps_.append((bandpass, csp))
-        return self
+        return np.concatenate(parts, axis=1)
 
     def transform(self, X):
         return np.concatenate([csp.transform(bp.transform(X)) for bp, csp in self.steps_], axis=1)
 
 
-def fbcsp_lda(bands: Sequence[Sequence[float]], sfreq: float, n_components: int):
+def fbcsp_lda(bands: Sequence[Sequence[float]], sfreq: float, n_components: int,
+              multiclass: str = "ovr"):
     """sklearn Pipeline: FilterBankCSP → StandardScaler → shrinkage LDA."""
     from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
     from sklearn.pipeline import make_pipeline
     from sklearn.preprocessing import StandardScaler
 
-    return make_pipeline(FilterBankCSP([tuple(b) for b in bands], sfreq, n_components),
+    return make_pipeline(FilterBankCSP([tuple(b) for b in bands], sfreq, n_components,
+                                       multiclass),
                          StandardScaler(),
                          LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto"))
 

@@ -229,9 +229,11 @@ def evaluate(model: nn.Module, X: np.ndarray, y: np.ndarray,
 def build_sklearn(name: str, n_classes: int, sfreq: float, config: Mapping[str, Any], seed: int):
     cfg = config["decoder"]
     if name == "csp":
-        return fbcsp_lda([cfg["csp"]["band"]], sfreq, cfg["csp"]["n_components"])
+        return fbcsp_lda([cfg["csp"]["band"]], sfreq, cfg["csp"]["n_components"],
+                         cfg["csp"]["multiclass"])
     if name == "fbcsp":
-        return fbcsp_lda(cfg["fbcsp"]["bands"], sfreq, cfg["fbcsp"]["n_components"])
+        return fbcsp_lda(cfg["fbcsp"]["bands"], sfreq, cfg["fbcsp"]["n_components"],
+                         cfg["fbcsp"]["multiclass"])
     if name == "wavelet_lda":
         return wavelet_lda()
     if name == "mne_csp":
