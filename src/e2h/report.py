@@ -134,9 +134,15 @@ def build_summary_report(accuracy_table: Path, closed_loop_summary: Path,
                     tags=("decoding",))
     report.add_html(_tsv_html(accuracy_table), title="Accuracy table (held-out, per subject)",
                     section="Decoding", tags=("decoding",))
+    from e2h.closedloop.commands import paper_table, read_summary_rows
+
     note = closed_loop_markdown.read_text().splitlines()[0]
-    report.add_html(f"<p>{note}</p>" + _tsv_html(closed_loop_summary),
+    paper = pd.DataFrame(paper_table(read_summary_rows(closed_loop_summary)))
+    report.add_html(f"<p>{note}</p>" + paper.to_html(index=False, border=0,
+                                                     classes="table table-sm"),
                     title="Closed-loop summary", section="Closed loop", tags=("closed-loop",))
+    report.add_html(_tsv_html(closed_loop_summary), title="Closed-loop metrics (all columns)",
+                    section="Closed loop", tags=("closed-loop",))
     report.add_image(closed_loop_curve, title="Success vs time budget (mean over subjects)",
                      section="Closed loop", tags=("closed-loop",))
     report.add_html(_tsv_html(generation_eval), title="Real vs reconstruction vs generated",

@@ -304,27 +304,53 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return rows
 
 
+def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
+    """The paper's layout: one row per vocabulary × decoder × strategy, success within the
+    budget per subject (columns) and their mean, next to the mean per-attempt top-1, the mean
+    attempt time and the paper's success rate."""
+    subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
+    out = []
+    for mean in (r for r in rows if r["subject"] == "mean"):
+        mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
+                and (r["vocab"], r["decoder"], r["strategy"]) == (mean["vocab"], mean["decoder"],
+                                                                  mean["strategy"])}
+        row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
+               "strategy": mean["strategy"]}
+        row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
+        row |= {"mean": _pct(mean["success_rate"]),
+                "attempt top-1": _pct(mean["attempt_top1"]),
+                "attempts": f"{mean['mean_attempts']:.1f}",
+                "attempt (s)": f"{mean['mean_attempt_s']:.1f}",
+                "fell / wrong motion": f"{_pct(mean['fail_fell'])} / "
+                                       f"{_pct(mean['fail_wrong_motion'])}",
+                "paper": _pct(PAPER_SUCCESS[mean["vocab"]]) if mean["vocab"] in PAPER_SUCCESS
+                else ""}
+        out.append(row)
+    return out
+
+
+def _pct(value: float) -> str:
+    return "n/a" if not np.isfinite(value) else f"{100 * value:.1f} %"
+
+
 def summary_markdown(rows: Sequence[Mapping[str, Any]], budget_s: float) -> str:
-    lines = [f"Success within {budget_s:g} s (paper: 52.34 % for 6 words, 38.22 % for 24).",
-             "",
-             "| words | decoder | strategy | subject | success | attempt top-1 | first-attempt "
-             "top-1 | attempts | time to success (s) | attempt (s) | fail: decoding / fell / "
-             "wrong motion / no motion |",
-             "|---|---|---|---|---|---|---|---|---|---|---|"]
-    for r in rows:
-        lines.append(
-            f"| {r['n_words']} ({r['vocab']}) | {r['decoder']} | {r['strategy']} | "
-            f"{r['subject']} | {100 * r['success_rate']:.1f} % | "
-            f"{100 * r['attempt_top1']:.1f} % | {100 * r['first_attempt_top1']:.1f} % | "
-            f"{r['mean_attempts']:.2f} | {_num(r['mean_time_to_success_s'])} | "
-            f"{r['mean_attempt_s']:.2f} | {100 * r['fail_decoding']:.0f} / "
-            f"{100 * r['fail_fell']:.0f} / {100 * r['fail_wrong_motion']:.0f} / "
-            f"{100 * r['fail_no_motion']:.0f} % |")
+    table = paper_table(rows)
+    lines = [f"Success within {budget_s:g} s per subject and mean, with the mean per-attempt "
+             "top-1, attempts per episode, attempt time and the failed attempts' robot causes "
+             "(shares of all attempts). Paper: 52.34 % (6 words), 38.22 % (24 words).", ""]
+    if table:
+        lines.append("| " + " | ".join(table[0]) + " |")
+        lines.append("|" + "---|" * len(table[0]))
+        lines += ["| " + " | ".join(row.values()) + " |" for row in table]
     return "\n".join(lines) + "\n"
 
 
-def _num(value: float) -> str:
-    return "n/a" if not np.isfinite(value) else f"{value:.1f}"
+def read_summary_rows(path: Path) -> list[dict[str, Any]]:
+    """summary.tsv back as rows (subject and vocabulary as text)."""
+    import pandas as pd
+
+    table = pd.read_csv(path, sep="\t", dtype={"subject": str, "vocab": str})
+    return table.to_dict("records")
 
 
 def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> None:
