@@ -8,6 +8,7 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pandas as pd
 import pytest
 
@@ -82,6 +83,40 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
                     "eval per keyword"):
         assert section in overview
     assert len(_active_runs(tiny_run, stage="closed_loop")) == 2 * 2 * len(loop["strategies"])
+
+
+def test_reports_have_every_section(tiny_run):
+    from e2h.report import section_ids
+
+    subject = (tiny_run / "results/reports/sub-01.html").read_text()
+    assert section_ids(subject) == ["Dataset", "Preprocessing", "Preprocessing_vs_ground_truth",
+                                    "Decoding", "Closed_loop"]
+    summary = (tiny_run / "results/reports/summary.html").read_text()
+    assert section_ids(summary) == ["Decoding", "Closed_loop", "Motion_generation", "Control"]
+
+
+def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
+    """The report as a user sees it: Chromium draws the closed-loop section (skips without
+    Chromium, e.g. in CI; tools/install_chromium.sh installs it)."""
+    import shutil
+
+    if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
+        pytest.skip("no Chromium (tools/install_chromium.sh)")
+    from PIL import Image
+
+    tools = Path(__file__).resolve().parents[1] / "tools"
+    sys.path.insert(0, str(tools))
+    try:
+        import report_screenshots
+    finally:
+        sys.path.remove(str(tools))
+    html = (tiny_run / "results/reports/sub-01.html").read_text()
+    page = tmp_path / "closed_loop.html"
+    page.write_text(report_screenshots.only_section(html, "Closed_loop"))
+    shot = tmp_path / "closed_loop.png"
+    report_screenshots.screenshot(report_screenshots.chromium(), page.as_uri(), shot, 800, 600)
+    pixels = np.asarray(Image.open(shot).convert("L"), float)
+    assert pixels.shape == (600, 800) and pixels.std() > 10   # not a blank page
 
 
 def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):

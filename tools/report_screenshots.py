@@ -13,19 +13,13 @@ Chromium comes from Debian's packages (``tools/install_chromium.sh``).
 from __future__ import annotations
 
 import argparse
-import re
 import shutil
 import subprocess
 import sys
 import tempfile
 from pathlib import Path
 
-SECTION_ID = re.compile(r'<div class="accordion-item section" id="([A-Za-z0-9_]+)"')
-
-
-def section_ids(html: str) -> list[str]:
-    """Section ids of an ``mne.Report`` page, in page order."""
-    return list(dict.fromkeys(SECTION_ID.findall(html)))
+from e2h.report import section_ids
 
 
 def chromium() -> str:

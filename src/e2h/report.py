@@ -24,6 +24,12 @@ from e2h.cli_args import add_config_argument
 from e2h.io_utils import atomic_dir, atomic_path
 
 MANIFEST = "fragment.json"
+SECTION_ID = re.compile(r'<div class="accordion-item section" id="([A-Za-z0-9_]+)"')
+
+
+def section_ids(html: str) -> list[str]:
+    """Section ids of a saved ``mne.Report`` page, in page order (e.g. ``Closed_loop``)."""
+    return list(dict.fromkeys(SECTION_ID.findall(html)))
 
 
 @dataclass
