@@ -59,11 +59,14 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
     summary = pd.read_csv(tiny_run / "results/closedloop/summary.tsv", sep="\t",
                           dtype={"subject": str, "vocab": str})
     per_subject = summary[summary["subject"] != "mean"]
-    assert len(per_subject) == 2 * 2 * len(loop["strategies"]) * len(loop["decoders"])
+    assert len(per_subject) == 2 * 2 * len(loop["strategies"]) * len(loop["decoders"]) * len(
+        loop["controllers"])
     assert set(summary["subject"]) == {"01", "02", "mean"}
     assert summary["success_rate"].between(0, 1).all()
     result = json.loads((tiny_run / "results/closedloop/sub-01_vocab-6_naive.json").read_text())
-    episodes = result["decoders"]["conformer"]["episodes"]
+    run = next(r for r in result["runs"]
+               if (r["decoder"], r["controller"]) == ("conformer", "policy"))
+    episodes = run["episodes"]
     assert len(episodes) == 6 * loop["episodes_per_intent"]
     for episode in episodes:  # every attempt ends inside the budget; success ends the episode
         ends = [a["ends_at_s"] for a in episode["attempts"]]
@@ -72,7 +75,9 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
         assert "success" not in outcomes[:-1]
         assert episode["success"] == (outcomes[-1:] == ["success"])
     executions = pd.read_csv(tiny_run / "results/closedloop/executions.tsv", sep="\t")
-    assert len(executions) == 6 * loop["rollouts_per_clip"]
+    # every generated clip: rollouts with the policy, and once as it is (kinematic)
+    assert (executions["controller"] == "policy").sum() == 6 * loop["rollouts_per_clip"]
+    assert (executions["controller"] == "kinematic").sum() == 6
     for name in executions["file"]:
         assert (tiny_run / "results/closedloop/executions" / name).is_file()
     html = (tiny_run / "results/reports/sub-01.html").read_text()

@@ -29,7 +29,8 @@ def predictions(path, proba: np.ndarray, truth: list[str]):
 
 
 def executions(rows: list[dict], latency: float = 0.2) -> ExecutionTable:
-    frame = pd.DataFrame([{c: r.get(c, 0) for c in EXECUTION_COLUMNS} for r in rows])
+    frame = pd.DataFrame([{c: r.get(c, 0) for c in EXECUTION_COLUMNS} | {"controller": "policy"}
+                          for r in rows])
     return ExecutionTable(frame, {r["keyword"]: latency for r in rows})
 
 
@@ -160,10 +161,27 @@ def test_summary_rows_add_a_mean_row_per_condition():
         summary |= {"success_rate": success, "episodes": 3.0}
         episodes = [{"intent": w, "attempts": []} for w in WORDS]
         return {"subject": subject, "vocab": "6", "strategy": "naive",
-                "decoders": {"conformer": {"summary": summary, "episodes": episodes}}}
+                "runs": [{"decoder": "conformer", "controller": "policy", "summary": summary,
+                          "episodes": episodes}]}
 
     rows = summary_rows([result("01", 0.2), result("02", 0.6)])
     mean = [r for r in rows if r["subject"] == "mean"]
     assert len(mean) == 1 and mean[0]["success_rate"] == pytest.approx(0.4)
     assert mean[0]["n_words"] == 3
     assert set(PAPER_SUCCESS) == {"6", "24"}
+
+
+def test_execution_table_reads_one_controller(tmp_path):
+    rows = [{c: 0 for c in EXECUTION_COLUMNS} | {"controller": controller, "keyword": "running",
+                                                  "clip": "running_0", "fell": fell,
+                                                  "judged": "running", "file": f"{controller}.npz"}
+            for controller, fell in (("policy", True), ("kinematic", False))]
+    path = tmp_path / "executions.tsv"
+    pd.DataFrame(rows).to_csv(path, sep="\t", index=False)
+    rng = np.random.default_rng(0)
+    assert ExecutionTable.read(path, {}, "policy").sample("running", rng).fell
+    assert not ExecutionTable.read(path, {}, "kinematic").sample("running", rng).fell
+    assert ExecutionTable.read(path, {}, "policy").sample("waving", rng) is None
+    pd.DataFrame(rows[:1]).to_csv(path, sep="\t", index=False)
+    with pytest.raises(E2HInputError, match="controller"):
+        ExecutionTable.read(path, {}, "kinematic")

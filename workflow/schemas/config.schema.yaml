@@ -856,6 +856,13 @@ properties:
         items: {type: string, enum: [naive, feedback_aware]}
         minItems: 1
         default: [naive, feedback_aware]
+      controllers:
+        description: "What executes the decoded keyword's clip: policy = the control policy in MuJoCo (the robot); kinematic = the generated robot clip judged without physics, a reference for what a perfect tracker would give."
+        type: array
+        items: {type: string, enum: [policy, kinematic]}
+        minItems: 1
+        uniqueItems: true
+        default: [policy, kinematic]
       budget_s: {description: "Time budget of one intent (the paper's 3 minutes), s.", type: number, exclusiveMinimum: 0, default: 180.0}
       episodes_per_intent: {description: "Episodes per intended keyword, subject, vocabulary, strategy and decoder.", type: integer, minimum: 1, default: 10}
       rollouts_per_clip: {description: "Measured executions (MuJoCo rollouts with the evaluation's randomisation) per generated clip.", type: integer, minimum: 1, default: 2}

@@ -221,7 +221,7 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     from e2h.closedloop.metrics import budget_grid, success_curve, summarize
     from e2h.closedloop.strategies import make_strategy
     from e2h.closedloop.trials import TrialPool
-    from e2h.decode.train import inference_seconds
+    from e2h.decode.train import as_feature_set, inference_seconds
     from e2h.tracking import RunKey, log_run
 
     torch.set_num_threads(1)
@@ -232,42 +232,46 @@ def run_closed_loop(args: argparse.Namespace) -> int:
         latency = json.loads(args.latency.read_text())["generation_s"]
     except (OSError, json.JSONDecodeError, KeyError) as err:
         raise E2HInputError(args.latency, "generation_s", f"unreadable ({err})") from None
-    executions = ExecutionTable.read(args.executions, latency)
+    tables = {c: ExecutionTable.read(args.executions, latency, c) for c in options["controllers"]}
     budgets = budget_grid(float(options["budget_s"]))
     payload: dict[str, Any] = {"subject": args.subject, "vocab": args.vocab,
                                "strategy": args.strategy, "budget_s": float(options["budget_s"]),
-                               "budgets_s": budgets.tolist(), "decoders": {}}
+                               "budgets_s": budgets.tolist(), "runs": []}
     metrics: dict[str, float] = {}
+    features = as_feature_set(args.features)
     for folder in args.decoder_dirs:
         decoder = folder.name
         pool = TrialPool.from_predictions(folder / "predictions.tsv")
         state = torch.load(folder / "model.pt", weights_only=True)
-        decode_s = inference_seconds(args.features, decoder, args.vocab, config, state)
-        timing = attempt_timing(config, decode_s)
-        episodes = run_decoder_episodes(pool, decoder, args.subject, args.vocab, strategy,
-                                        executions, timing, config)
-        summary = summarize(episodes)
-        payload["decoders"][decoder] = {
-            "summary": summary, "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
-            "success_curve": success_curve(episodes, budgets).tolist(),
-            "episodes": [e.to_dict() for e in episodes]}
-        metrics |= {f"{decoder}.{k}": v for k, v in summary.items()}
-        log.info("sub-%s vocab-%s %s %s: success %.3f, attempts %.2f, attempt top-1 %.3f",
-                 args.subject, args.vocab, args.strategy, decoder, summary["success_rate"],
-                 summary["mean_attempts"], summary["attempt_top1"])
+        timing = attempt_timing(config, inference_seconds(features, decoder, args.vocab, config,
+                                                          state))
+        for controller, executions in tables.items():
+            episodes = run_decoder_episodes(pool, decoder, args.subject, args.vocab, strategy,
+                                            executions, timing, config)
+            summary = summarize(episodes)
+            payload["runs"].append({
+                "decoder": decoder, "controller": controller, "summary": summary,
+                "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
+                "success_curve": success_curve(episodes, budgets).tolist(),
+                "episodes": [e.to_dict() for e in episodes]})
+            metrics |= {f"{decoder}.{controller}.{k}": v for k, v in summary.items()}
+            log.info("sub-%s vocab-%s %s %s %s: success %.3f, attempts %.2f, attempt top-1 "
+                     "%.3f", args.subject, args.vocab, args.strategy, decoder, controller,
+                     summary["success_rate"], summary["mean_attempts"], summary["attempt_top1"])
     write_json(args.out, payload)
     log_run(config, RunKey("closed_loop", subject=args.subject, vocab=args.vocab,
                            extra=(("strategy", args.strategy),)),
             params={"strategy": args.strategy, "budget_s": options["budget_s"],
                     "episodes_per_intent": options["episodes_per_intent"],
-                    "decoders": ",".join(payload["decoders"])},
+                    "decoders": ",".join(f.name for f in args.decoder_dirs),
+                    "controllers": ",".join(tables)},
             metrics=metrics, artifacts=[args.out])
     return 0
 
 
 # --- closed-loop-summary ---------------------------------------------------------------------
 
-SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "episodes",
+SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller", "episodes",
                    "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
                    "mean_decode_s", "mean_generation_s", "mean_execution_s", "fail_decoding",
@@ -277,31 +281,31 @@ PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
 
 
 def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """One row per subject × vocabulary × strategy × decoder, plus a ``mean`` subject row."""
+    """One row per subject × vocabulary × strategy × decoder × controller, plus a ``mean``
+    subject row per condition."""
     rows = []
     for result in results:
-        for decoder, entry in result["decoders"].items():
-            n_words = len({e["intent"] for e in entry["episodes"]})
+        for run in result["runs"]:
+            n_words = len({e["intent"] for e in run["episodes"]})
             rows.append({"subject": result["subject"], "vocab": result["vocab"],
                          "n_words": n_words, "strategy": result["strategy"],
-                         "decoder": decoder} | entry["summary"])
-    keys = sorted({(r["vocab"], r["strategy"], r["decoder"]) for r in rows})
+                         "decoder": run["decoder"], "controller": run["controller"]}
+                        | run["summary"])
+    condition = ("vocab", "strategy", "decoder", "controller")
     means = []
-    for vocab, strategy, decoder in keys:
-        mine = [r for r in rows if (r["vocab"], r["strategy"], r["decoder"]) == (vocab, strategy,
-                                                                                  decoder)]
-        mean = {"subject": "mean", "vocab": vocab, "n_words": mine[0]["n_words"],
-                "strategy": strategy, "decoder": decoder}
-        for column in SUMMARY_COLUMNS[5:]:
+    for key in sorted({tuple(r[c] for c in condition) for r in rows}):
+        mine = [r for r in rows if tuple(r[c] for c in condition) == key]
+        mean = dict(zip(condition, key, strict=True)) | {"subject": "mean",
+                                                         "n_words": mine[0]["n_words"]}
+        for column in SUMMARY_COLUMNS[6:]:
             values = np.array([r.get(column, np.nan) for r in mine], float)
             mean[column] = (float(np.nanmean(values)) if np.isfinite(values).any()
                             else float("nan"))
         means.append(mean)
     order = {"naive": 0, "feedback_aware": 1}
-    rows = sorted(rows + means, key=lambda r: (r["vocab"] != "6", r["decoder"],
-                                               order.get(r["strategy"], 9),
+    return sorted(rows + means, key=lambda r: (r["vocab"] != "6", r["controller"] != "policy",
+                                               r["decoder"], order.get(r["strategy"], 9),
                                                r["subject"] == "mean", r["subject"]))
-    return rows
 
 
 def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
@@ -310,12 +314,12 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
     attempt time and the paper's success rate."""
     subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
     out = []
+    condition = ("vocab", "decoder", "controller", "strategy")
     for mean in (r for r in rows if r["subject"] == "mean"):
         mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
-                and (r["vocab"], r["decoder"], r["strategy"]) == (mean["vocab"], mean["decoder"],
-                                                                  mean["strategy"])}
+                and all(r[c] == mean[c] for c in condition)}
         row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
-               "strategy": mean["strategy"]}
+               "robot": mean["controller"], "strategy": mean["strategy"]}
         row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
         row |= {"mean": _pct(mean["success_rate"]),
                 "attempt top-1": _pct(mean["attempt_top1"]),
@@ -354,7 +358,8 @@ def read_summary_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> None:
-    """Mean success vs budget per vocabulary × strategy × decoder (paper values as markers)."""
+    """Mean success vs budget per vocabulary × decoder × controller × strategy (paper values
+    as markers)."""
     import matplotlib
 
     matplotlib.use("Agg")
@@ -363,18 +368,21 @@ def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> Non
     vocabs = sorted({r["vocab"] for r in results}, key=int)
     fig, axes = plt.subplots(1, len(vocabs), figsize=(5.5 * len(vocabs), 4), squeeze=False)
     for ax, vocab in zip(axes[0], vocabs, strict=True):
-        curves: dict[tuple[str, str], list] = {}
+        curves: dict[tuple[str, str, str], list] = {}
         budgets = None
         for r in results:
             if r["vocab"] != vocab:
                 continue
             budgets = r["budgets_s"]
-            for decoder, entry in r["decoders"].items():
-                curves.setdefault((decoder, r["strategy"]), []).append(entry["success_curve"])
-        for (decoder, strategy), values in sorted(curves.items()):
-            ax.plot(budgets, 100 * np.mean(values, axis=0),
+            for run in r["runs"]:
+                curves.setdefault((run["decoder"], run["controller"], r["strategy"]),
+                                  []).append(run["success_curve"])
+        colours = {}
+        for (decoder, controller, strategy), values in sorted(curves.items()):
+            colour = colours.setdefault((decoder, controller), f"C{len(colours)}")
+            ax.plot(budgets, 100 * np.mean(values, axis=0), color=colour,
                     ls="-" if strategy == "feedback_aware" else "--",
-                    label=f"{decoder}, {strategy}")
+                    label=f"{decoder}, {controller}, {strategy}")
         if budgets is not None and vocab in PAPER_SUCCESS:
             ax.plot([budgets[-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10, label="paper")
         ax.set(title=f"vocabulary {vocab}", xlabel="time budget (s)",
@@ -409,7 +417,7 @@ def run_closed_loop_summary(args: argparse.Namespace) -> int:
     with atomic_path(args.markdown) as tmp:
         tmp.write_text(summary_markdown(rows, budget))
     plot_success_curves(results, args.curve)
-    metrics = {f"{r['decoder']}.{r['strategy']}.vocab{r['vocab']}.success_rate":
+    metrics = {f"{r['decoder']}.{r['controller']}.{r['strategy']}.vocab{r['vocab']}.success":
                r["success_rate"] for r in rows if r["subject"] == "mean"}
     log_run(args.config, RunKey("closed_loop_summary"), metrics=metrics,
             artifacts=[args.out, args.markdown, args.curve])

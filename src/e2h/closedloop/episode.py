@@ -46,6 +46,7 @@ class Attempt:
     motion: str
     clip: str
     rollout: int
+    file: str
     fell: bool
     judged: str
     outcome: str
@@ -120,7 +121,8 @@ def run_episode(intent: str, keywords: Sequence[str], motion_of: Mapping[str, st
             index=len(result.attempts), trial_id=trial_id, decoded=decoded,
             decoded_correct=decoded == intent, motion=motion,
             clip=execution.clip if execution else "", rollout=execution.rollout if execution
-            else -1, fell=bool(execution.fell) if execution else False,
+            else -1, file=execution.file if execution else "",
+            fell=bool(execution.fell) if execution else False,
             judged=execution.judged if execution else "", outcome=outcome,
             protocol_s=timing.protocol_s, decode_s=timing.decode_s, generation_s=generation_s,
             execution_s=execution_s, ends_at_s=elapsed))

@@ -7,6 +7,10 @@ has), with the evaluation's randomisation on, from the clip's first frame until 
 the robot falls. The executed joint trajectory is saved as a robot clip (``qpos`` at the policy
 rate) and judged through the same path as ``e2h judge-motion --robot``.
 
+Each generated robot clip is also judged as it is (controller ``kinematic``: no physics, no
+fall), so the summary can separate what the controller loses from what decoding and generation
+lose.
+
 The closed-loop episodes then *sample* these measured executions (uniformly over the keyword's
 clips × rollouts) instead of simulating every attempt again: thousands of attempts cost seconds,
 and every outcome an episode uses was simulated and judged. Each row records the execution time
@@ -26,8 +30,12 @@ import pandas as pd
 
 from e2h.errors import E2HInputError
 
-EXECUTION_COLUMNS = ("keyword", "clip", "rollout", "policy", "policy_trained_on_keyword",
-                     "fell", "executed_s", "clip_s", "judged", "judged_p", "keyword_p", "file")
+EXECUTION_COLUMNS = ("controller", "keyword", "clip", "rollout", "policy",
+                     "policy_trained_on_keyword", "fell", "executed_s", "clip_s", "judged",
+                     "judged_p", "keyword_p", "file")
+# ``policy``: the control policy in MuJoCo. ``kinematic``: the generated robot clip itself, judged
+# without physics — what the loop would reach with a perfect tracker (a reference, not a robot).
+CONTROLLERS = ("policy", "kinematic")
 
 
 @dataclass(frozen=True)
@@ -97,6 +105,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
         refs = load_refs(list(paths))
+        for path, ref in zip(paths, refs, strict=True):
+            rows.append(kinematic_row(path, ref, keyword, judge, robot_kinematics, out_dir,
+                                      robot_name))
         env = make_env(refs)
         model = policies[policy_of[keyword]]
 
@@ -114,7 +125,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                     p_keyword = (float(probs[judge.keywords.index(keyword)])
                                  if keyword in judge.keywords else float("nan"))
                     rows.append({
-                        "keyword": keyword, "clip": ref.name, "rollout": r,
+                        "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
                         "policy": policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
@@ -124,6 +135,21 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         finally:
             env.close()
     return rows
+
+
+def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_dir: Path,
+                  robot_name: str) -> dict[str, Any]:
+    """The generated robot clip judged as it is (saved beside the executions for renders)."""
+    target = out_dir / f"{ref.name}_kinematic.npz"
+    save_executed(target, ref.qpos, 1.0 / ref.dt, keyword, ref.name, robot_name, False)
+    judged, probs = judge_file(judge, robot_kinematics, Path(path))
+    p_keyword = (float(probs[judge.keywords.index(keyword)]) if keyword in judge.keywords
+                 else float("nan"))
+    return {"controller": "kinematic", "keyword": keyword, "clip": ref.name, "rollout": 0,
+            "policy": "", "policy_trained_on_keyword": False, "fell": False,
+            "executed_s": ref.duration, "clip_s": ref.duration, "judged": judged,
+            "judged_p": float(probs.max()) if probs.size else float("nan"),
+            "keyword_p": p_keyword, "file": target.name}
 
 
 def generation_latency(generator, keywords: Sequence[str], seed: int,
@@ -142,8 +168,11 @@ def generation_latency(generator, keywords: Sequence[str], seed: int,
 class ExecutionTable:
     """The measured executions, sampled by the episodes."""
 
-    def __init__(self, rows: pd.DataFrame, generation_s: Mapping[str, float]):
+    def __init__(self, rows: pd.DataFrame, generation_s: Mapping[str, float],
+                 controller: str = "policy"):
+        rows = rows[rows["controller"] == controller] if "controller" in rows else rows
         self.rows = rows
+        self.controller = controller
         self.generation_s = dict(generation_s)
         self._by_keyword = {k: [Execution(k, r.clip, int(r.rollout), bool(r.fell),
                                           float(r.executed_s), str(r.judged), str(r.file))
@@ -151,14 +180,17 @@ class ExecutionTable:
                             for k, g in rows.groupby("keyword")}
 
     @classmethod
-    def read(cls, table: Path | str, latency: Mapping[str, float]) -> ExecutionTable:
+    def read(cls, table: Path | str, latency: Mapping[str, float],
+             controller: str = "policy") -> ExecutionTable:
         table = Path(table)
         rows = pd.read_csv(table, sep="\t", keep_default_na=False)
         missing = [c for c in EXECUTION_COLUMNS if c not in rows.columns]
         if missing:
             raise E2HInputError(table, missing[0], "missing column")
         rows["fell"] = rows["fell"].astype(str).str.lower().isin(("true", "1"))
-        return cls(rows, latency)
+        if controller not in set(rows["controller"]):
+            raise E2HInputError(table, "controller", f"no {controller!r} rows")
+        return cls(rows, latency, controller)
 
     @property
     def keywords(self) -> list[str]:

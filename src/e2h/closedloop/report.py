@@ -19,7 +19,7 @@ from e2h.cli_args import add_config_argument
 
 log = logging.getLogger(__name__)
 
-TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder",
+TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder", "controller": "robot",
                  "strategy": "strategy", "success_rate": "success within budget",
                  "attempt_top1": "attempt top-1", "first_attempt_top1": "first-attempt top-1",
                  "mean_attempts": "attempts", "mean_time_to_success_s": "time to success (s)",
@@ -40,16 +40,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_closed_loop_report)
 
 
-def example_episode(results: Sequence[Mapping[str, Any]]) -> tuple[dict, dict] | None:
-    """(result, episode) to render: the first decoder's first episode with the most attempts
-    (up to 3) in the smaller vocabulary under the feedback-aware strategy when it ran."""
+def example_episode(results: Sequence[Mapping[str, Any]]) -> tuple[dict, dict, str] | None:
+    """(result, episode) to render: with the policy, the first decoder's episode with the most
+    attempts (up to 3) among the first 50, in the smaller vocabulary under the feedback-aware
+    strategy when it ran."""
     ordered = sorted(results, key=lambda r: (r["vocab"] != "6", r["strategy"] != "feedback_aware"))
     for result in ordered:
-        for entry in result["decoders"].values():
-            episodes = [e for e in entry["episodes"] if e["attempts"]]
+        for run in sorted(result["runs"], key=lambda r: r["controller"] != "policy"):
+            episodes = [e for e in run["episodes"] if e["attempts"]]
             if episodes:
                 best = max(episodes[:50], key=lambda e: (min(len(e["attempts"]), 3), e["success"]))
-                return result, best
+                return result, best, run["controller"]
     return None
 
 
@@ -119,7 +120,7 @@ def run_closed_loop_report(args: argparse.Namespace) -> int:
     return 0
 
 
-def add_attempt_renders(fragment, chosen: tuple[dict, dict], args: argparse.Namespace,
+def add_attempt_renders(fragment, chosen: tuple[dict, dict, str], args: argparse.Namespace,
                         tmp: Path) -> None:
     """Frame strips of the example episode's attempts, or a note when no GL is available."""
     from PIL import Image
@@ -127,7 +128,7 @@ def add_attempt_renders(fragment, chosen: tuple[dict, dict], args: argparse.Name
     from e2h.control.commands import _sim_robot
     from e2h.control.render import NoGLError, check_gl
 
-    result, episode = chosen
+    result, episode, controller = chosen
     options = args.config.get("closedloop", {}).get("report", {})
     n_attempts, n_frames = int(options.get("attempts", 3)), int(options.get("frames", 5))
     settings, _, sim = _sim_robot(args.config)
@@ -148,7 +149,7 @@ def add_attempt_renders(fragment, chosen: tuple[dict, dict], args: argparse.Name
                 fragment.add_text(f"<p>{caption} (no generated clip of this motion)</p>",
                                   f"attempt{attempt['index']}", f"Attempt {attempt['index'] + 1}")
                 continue
-            path = args.trajectories / f"{attempt['clip']}_r{attempt['rollout']}.npz"
+            path = args.trajectories / attempt["file"]
             with np.load(path, allow_pickle=False) as npz:
                 qpos = npz["qpos"]
             frames = playback_frames(qpos, model, renderer, n_frames)
@@ -157,6 +158,6 @@ def add_attempt_renders(fragment, chosen: tuple[dict, dict], args: argparse.Name
             fragment.add_image_file(strip, f"attempt{attempt['index']}",
                                     f"Attempt {attempt['index'] + 1}: {attempt['decoded']}",
                                     caption=f"{caption} (vocabulary {result['vocab']}, "
-                                            f"{result['strategy']})")
+                                            f"{result['strategy']}, robot: {controller})")
     finally:
         renderer.close()
