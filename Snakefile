@@ -10,6 +10,27 @@ include: "workflow/rules/control.smk"
 include: "workflow/rules/report.smk"
 
 
+# MLflow: one parent run per invocation that runs jobs (e2h.tracking). onstart runs in the main
+# process only (spawned and cluster jobs get --no-hooks); it exports E2H_INVOCATION, which every
+# job inherits (local shells and sbatch alike), so each stage run becomes the parent's child.
+onstart:
+    from e2h import tracking
+
+    tracking.start_invocation(config, tracking.new_invocation_id())
+
+
+onsuccess:
+    from e2h import tracking
+
+    tracking.finish_invocation(config, success=True)
+
+
+onerror:
+    from e2h import tracking
+
+    tracking.finish_invocation(config, success=False)
+
+
 rule all:
     default_target: True
     input:

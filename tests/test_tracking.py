@@ -1,8 +1,25 @@
-"""MLflow helper: one active run per rule and wildcards, standard tags, URI precedence."""
+"""MLflow helper: one active run per rule and wildcards, standard tags, URI precedence, one
+parent run per snakemake invocation, runs that span their jobs, the experiment's kind."""
 
 from __future__ import annotations
 
-from e2h.tracking import RunKey, find_runs, log_run, tracking_uri
+import os
+import time
+
+from e2h.tracking import (
+    EXPERIMENT_KIND_TAG,
+    INVOCATION_ENV,
+    INVOCATION_TAG,
+    PARENT_TAG,
+    RunKey,
+    find_runs,
+    finish_invocation,
+    log_run,
+    mark_job_start,
+    new_invocation_id,
+    start_invocation,
+    tracking_uri,
+)
 
 CONFIG = {"seed": 1, "tracking": {"experiment": "e2h-test"}}
 
@@ -40,3 +57,78 @@ def test_tracking_uri_precedence(monkeypatch, tmp_path):
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "http://mlflow:5000"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:///x.db")
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "sqlite:///x.db"
+
+
+def _experiment(uri: str):
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=uri).get_experiment_by_name(CONFIG["tracking"]["experiment"])
+
+
+def test_experiment_opens_on_its_runs(mlflow_uri, monkeypatch):
+    """MLflow 3's UI picks an experiment's landing page from mlflow.experimentKind: without it,
+    an experiment with no traces opens on the GenAI onboarding page instead of the runs."""
+    from mlflow.tracking import MlflowClient
+
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    MlflowClient(tracking_uri=mlflow_uri).create_experiment("e2h-test")  # as before this change
+    assert EXPERIMENT_KIND_TAG not in _experiment(mlflow_uri).tags
+    log_run(CONFIG, RunKey("synthesize_eeg", subject="01"))
+    assert _experiment(mlflow_uri).tags[EXPERIMENT_KIND_TAG] == "custom_model_development"
+
+
+def test_a_run_spans_its_job_and_records_wall_time_and_memory(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    import e2h.tracking
+
+    for name in ("_job_start", "_last_run_end"):  # restored after the test
+        monkeypatch.setattr(e2h.tracking, name, getattr(e2h.tracking, name))
+    started = time.time() - 30.0  # a job that has worked for 30 s before it logs
+    mark_job_start(started)
+    first = find_runs(CONFIG, RunKey("decode", subject="01", vocab="6"))  # nothing yet
+    assert first == []
+    run_a = log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    run_b = log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    a, b = (find_runs(CONFIG, RunKey("decode", subject="01", vocab=v))[0] for v in ("6", "24"))
+    assert (a.info.run_id, b.info.run_id) == (run_a, run_b)
+    assert abs(a.info.start_time - started * 1000) < 1
+    assert a.info.end_time - a.info.start_time >= 30_000
+    assert a.data.metrics["job_wall_s"] >= 30.0 and a.data.metrics["job_peak_rss_mb"] > 10
+    # the second run of the same job starts where the first ended
+    assert b.info.start_time == a.info.end_time and b.info.end_time >= b.info.start_time
+    assert PARENT_TAG not in a.data.tags  # no snakemake invocation, no parent
+
+
+def test_one_parent_run_per_invocation_and_reruns_keep_one_run_per_key(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    first = start_invocation(CONFIG, new_invocation_id(), command=["snakemake", "--cores", "2"])
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    assert finish_invocation(CONFIG, success=True) == first
+    runs = find_runs(CONFIG, stage="decode")
+    assert len(runs) == 2 and {r.data.tags[PARENT_TAG] for r in runs} == {first}
+    parent = find_runs(CONFIG, **{INVOCATION_TAG: os.environ[INVOCATION_ENV],
+                                  "e2h.role": "invocation"})
+    assert [p.info.run_id for p in parent] == [first]
+    assert parent[0].info.status == "FINISHED" and parent[0].info.run_name.startswith("snakemake ")
+    assert parent[0].data.params["command"] == "snakemake --cores 2"
+    assert "stage" not in parent[0].data.tags  # stage searches see the stage runs only
+
+    # a second invocation re-runs one rule: its run moves to the new parent, the old one stays
+    second = start_invocation(CONFIG, new_invocation_id())
+    assert second != first
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    assert finish_invocation(CONFIG, success=False) == second
+    parents = {r.data.tags["vocab"]: r.data.tags[PARENT_TAG]
+               for r in find_runs(CONFIG, stage="decode")}
+    assert parents == {"6": second, "24": first}
+    assert len(find_runs(CONFIG, **{"e2h.role": "invocation"})) == 2
+
+    # a third re-runs the other: the first parent has no child left and is deleted
+    third = start_invocation(CONFIG, new_invocation_id())
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    finish_invocation(CONFIG, success=True)
+    remaining = {r.info.run_id: r.info.status
+                 for r in find_runs(CONFIG, **{"e2h.role": "invocation"})}
+    assert remaining == {second: "FAILED", third: "FINISHED"}
+    assert len(find_runs(CONFIG, stage="decode")) == 2

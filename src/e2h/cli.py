@@ -10,6 +10,11 @@ import argparse
 import importlib
 import logging
 import sys
+import time
+
+# When the job's process got here (the console script imports this module first): the start
+# of the MLflow run(s) the command logs.
+STARTED = time.time()
 
 COMMAND_MODULES = (
     "e2h.synth.commands",
@@ -34,6 +39,9 @@ def build_parser() -> argparse.ArgumentParser:
 
 
 def main(argv: list[str] | None = None) -> int:
+    from e2h.tracking import mark_job_start
+
+    mark_job_start(STARTED if argv is None else None)
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,

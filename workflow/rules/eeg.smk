@@ -89,6 +89,8 @@ rule preprocessing_table:
         expand(PATHS.preprocess_validation("{subject}"), subject=SUBJECTS),
     output:
         PATHS.preprocess_validation_table,
+    params:
+        cfg=stage_config(),
     log:
         "logs/preprocessing_table.log",
     benchmark:
@@ -99,4 +101,5 @@ rule preprocessing_table:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h preprocessing-table --inputs {input} --out {output} > {log} 2>&1"
+        "e2h preprocessing-table --config-json {params.cfg} --inputs {input} --out {output}"
+        " > {log} 2>&1"

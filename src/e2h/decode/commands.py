@@ -61,6 +61,15 @@ def run_features(args: argparse.Namespace) -> int:
                               args.config["vocabulary"]["words"], source=args.events)
     with atomic_path(args.out) as tmp:
         features.save(tmp)
+    from e2h.tracking import RunKey, log_run
+
+    log_run(args.config, RunKey("eeg_features", subject=subject_from_path(args.out)),
+            params={"raw": args.raw, "events": args.events, "out": args.out,
+                    "shape_X": "x".join(map(str, features.X.shape)),
+                    "features_config": json.dumps(args.config["features"], sort_keys=True)},
+            metrics={"n_trials": int(features.X.shape[0]), "n_channels": len(features.ch_names),
+                     "n_bands": len(features.band_freqs), "n_keywords": len(features.keywords),
+                     "size_mb": args.out.stat().st_size / 2**20})
     return 0
 
 

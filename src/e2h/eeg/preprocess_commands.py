@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pandas as pd
 
-from e2h.cli_args import add_config_argument
+from e2h.cli_args import add_config_argument, config_from_json
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path, write_json
 from e2h.workflow_paths import preprocess_outputs
@@ -49,6 +49,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_validate)
 
     p = subparsers.add_parser("preprocessing-table", help="per-subject validation table")
+    p.add_argument("--config-json", type=config_from_json, dest="config", default=None,
+                   help="when given, the table is logged to MLflow (stage preprocessing_table)")
     p.add_argument("--inputs", required=True, nargs="+", type=Path)
     p.add_argument("--out", required=True, type=Path)
     p.set_defaults(func=run_table)
@@ -74,6 +76,22 @@ def run_preprocess_run(args: argparse.Namespace) -> int:
     run = preprocess_recording(bids_path, args.config)
     save_preprocessed(run, args.out_fif, args.out_events)
     write_json(args.out_summary, run.summary)
+    from e2h.tracking import RunKey, log_run
+
+    summary = run.summary
+    log_run(args.config, RunKey("preprocess_run", subject=args.subject,
+                                extra=(("recording", args.recording),)),
+            params={"recording": args.recording, "file": summary["file"],
+                    "line_freq": summary["line_freq"],
+                    "line_freqs_removed": summary["line_freqs_removed"],
+                    "bad_channels": summary["bad_channels"],
+                    "dropped_unplaced": summary["dropped_unplaced"],
+                    "out_fif": args.out_fif, "out_events": args.out_events},
+            metrics={"sfreq": summary["sfreq"], "n_channels": summary["n_channels"],
+                     "duration_s": summary["duration_s"], "n_trials": summary["n_trials"],
+                     "n_bad_channels": len(summary["bad_channels"]), "nan_s": summary["nan_s"],
+                     **{f"time_{k}": v for k, v in summary["timings"].items()}},
+            artifacts=[args.out_summary])
     return 0
 
 
@@ -264,4 +282,13 @@ def run_table(args: argparse.Namespace) -> int:
     with atomic_path(args.out) as tmp:
         table.to_csv(tmp, sep="\t", index=False, float_format="%.4f")
     print(table.to_string(index=False))
+    if args.config is not None:
+        from e2h.tracking import RunKey, log_run
+
+        means = table.drop(columns="subject").mean(numeric_only=True)
+        log_run(args.config, RunKey("preprocessing_table"),
+                params={"subjects": " ".join(table["subject"].astype(str)),
+                        "inputs": " ".join(map(str, args.inputs)), "out": args.out},
+                metrics={f"mean_{k}": float(v) for k, v in means.items()},
+                artifacts=[args.out])
     return 0

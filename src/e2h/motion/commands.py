@@ -56,6 +56,14 @@ def run_synth_motion(args: argparse.Namespace) -> int:
     paths = synthesize_library(args.config, args.out_dir)
     log.info("wrote %d synthetic clips to %s in %.1f s", len(paths), args.out_dir,
              time.perf_counter() - start)
+    from e2h.tracking import RunKey, log_run
+
+    log_run(args.config, RunKey("synthesize_motion"),
+            params={"out_dir": args.out_dir, "clips": " ".join(p.stem for p in paths),
+                    "synth_config": json.dumps((args.config.get("motion") or {}).get("synth")
+                                               or {}, sort_keys=True)},
+            metrics={"n_clips": len(paths),
+                     "size_mb": sum(p.stat().st_size for p in paths) / 2**20})
     return 0
 
 
@@ -78,6 +86,7 @@ def run_import_motion(args: argparse.Namespace) -> int:
 
     motion = args.config.get("motion") or {}
     paths, clips, names = _batch(args.config, args.batch)
+    frames = 0
     for name in names:
         source = clips[name]
         if source.kind == "amass":
@@ -91,6 +100,15 @@ def run_import_motion(args: argparse.Namespace) -> int:
         clip.name = name
         save_clip(clip, paths.motion_library_clip(name))
         log.info("%s: %d frames at %.0f fps (%s)", name, clip.n_frames, clip.fps, clip.source)
+        frames += clip.n_frames
+    from e2h.tracking import RunKey, log_run
+
+    log_run(args.config, RunKey("import_motion", extra=(("batch", args.batch),)),
+            params={"batch": args.batch, "source": motion.get("source", "synthetic"),
+                    "clips": " ".join(names),
+                    "inputs": " ".join(str(clips[n].path) for n in names),
+                    "outputs": " ".join(str(paths.motion_library_clip(n)) for n in names)},
+            metrics={"n_clips": len(names), "n_frames": frames})
     return 0
 
 
