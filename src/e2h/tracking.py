@@ -356,5 +356,21 @@ def log_run(
         for path in artifacts:
             client.log_artifact(run_id, str(path))
         client.set_terminated(run_id, end_time=now)
+        _keep_one_run(client, experiment_id, key)
     _last_run_end = end
     return run_id
+
+
+def _keep_one_run(client, experiment_id: str, key: RunKey) -> None:
+    """Without the SQLite lock (a tracking server), two jobs logging the same key at once can
+    both create a run. Each writer, after logging, deletes every active run of the key but the
+    greatest by (start time, run id): whatever the interleaving, the last writer to look sees
+    every run, and all writers agree on the survivor, so exactly one remains."""
+    runs = client.search_runs([experiment_id], f"tags.`{RUN_KEY_TAG}` = '{key.name}'",
+                              max_results=10_000)
+    if len(runs) < 2:
+        return
+    survivor = max(runs, key=lambda r: (r.info.start_time, r.info.run_id))
+    for run in runs:
+        if run.info.run_id != survivor.info.run_id:
+            client.delete_run(run.info.run_id)

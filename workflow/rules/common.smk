@@ -1,6 +1,7 @@
 # Shared by all rules files: the effective configuration, path helpers, input functions, targets.
 # No science here: everything testable lives in the e2h package.
 
+import math
 import os
 
 from snakemake.utils import min_version, validate
@@ -90,6 +91,68 @@ def preprocess_mem_mb(wildcards):
     """About 6 float64 copies of a run (measured: a 1035 s, 128-channel, 1 kHz run peaks at
     6.4 GB in preprocess_run and 6.8 GB in clean_subject)."""
     return int(1500 + 6 * synth_run_mb(8))
+
+
+# Time limits (resources.runtime, minutes) for cluster jobs; local runs ignore them. Estimates
+# from the config's sizes with assumed throughputs (a slow cluster core; margins of several
+# times), not measurements at paper scale, except train_policy (~440 PPO+AMP steps/s, measured).
+# For your own data (the synth sizes do not describe it) override them with --set-resources.
+
+
+def _minutes(base, per_unit, units):
+    return int(math.ceil(base + per_unit * units))
+
+
+def subject_mb(bytes_per_sample):
+    """MB of one subject's recording (every session and run) at ``bytes_per_sample``."""
+    eeg = config["synth"]["eeg"]
+    return synth_run_mb(bytes_per_sample) * eeg["n_sessions"] * eeg["runs_per_session"]
+
+
+def eeg_runtime(base, mb_per_minute, bytes_per_sample=8, per_run=False):
+    """``base`` minutes + the subject's (or one run's) data at ``mb_per_minute``."""
+    size = synth_run_mb(bytes_per_sample) if per_run else subject_mb(bytes_per_sample)
+    return lambda wildcards: _minutes(base, 1 / mb_per_minute, size)
+
+
+def decode_runtime(wildcards):
+    """Every neural decoder × fold × epoch × trial (about 0.004 ms per token width, i.e. 2 ms
+    per trial-epoch for the paper's d=512 Conformer), plus the classical decoders."""
+    dec = config["decoder"]
+    words = len(config["vocabulary"]["words"]) if wildcards.vocab == "24" else 6
+    trials = words * config["synth"]["eeg"]["n_repetitions"]
+    neural = sum(d.startswith(("conformer", "eegnet")) for d in dec["decoders"])
+    ms = 0.004 * dec["conformer"]["d_model"]
+    trial_epochs = neural * dec["n_folds"] * trials * dec["train"]["epochs"]
+    return _minutes(10 + len(dec["decoders"]) * dec["n_folds"] * trials / 2000, ms / 60000,
+                    trial_epochs)
+
+
+def motion_train_runtime(model):
+    """``steps × batch_size`` samples of ``motion.<model>`` at 6 × parameters × length FLOPs
+    each (forward + backward) on one CPU core at an assumed 20 GFLOP/s; the parameters are
+    estimated from the widths (transformer: 12·layers·d²; convolutions: kernel 3)."""
+    cfg = config["motion"][model]
+    if model == "lm":
+        params, length = 12 * cfg["n_layers"] * cfg["d_model"] ** 2, cfg["max_len"]
+    elif model == "tokenizer":  # encoder + decoder, 2 resolutions, 2 convolutions per block
+        params, length = 2 * 2 * 2 * cfg["depth"] * 3 * cfg["width"] ** 2, cfg.get("window", 64)
+    else:  # the judge
+        params, length = cfg["n_layers"] * 3 * cfg["width"] ** 2, 64
+    flops = 6 * params * length * cfg["steps"] * cfg["batch_size"]
+    return _minutes(10, 1 / (20e9 * 60), flops)
+
+
+def retarget_runtime(n_clips):
+    """IK at ~2 ms per frame and iteration (30 fps clips of motion.synth.duration_s)."""
+    motion = config["motion"]
+    frames = n_clips * 30 * motion["synth"]["duration_s"]
+    return _minutes(5, 2 / 60000, frames * motion["retarget"]["ik_iterations"])
+
+
+def policy_runtime():
+    """PPO+AMP at 400 environment steps per second (measured 440–640 on one CPU core)."""
+    return _minutes(10, 1 / (400 * 60), config["control"]["ppo"]["total_timesteps"])
 
 
 def clean_subject_inputs(wildcards):

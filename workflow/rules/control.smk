@@ -56,7 +56,8 @@ rule check_references:
     input:
         [PATHS.robot_clip(c) for c in CONTROL_CLIPS],
     output:
-        table=CONTROL_DIR / "physics_check.tsv",
+        table=report(CONTROL_DIR / "physics_check.tsv", category="Control",
+                     subcategory="Physics check"),
         json=CONTROL_DIR / "physics_check.json",
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
@@ -67,6 +68,7 @@ rule check_references:
     threads: 1
     resources:
         mem_mb=800,
+        runtime=_minutes(5, 0.02, len(CONTROL_CLIPS)),
     conda:
         "../../envs/control.yaml"
     shell:
@@ -79,7 +81,8 @@ rule feasible_references:
         [PATHS.robot_clip(c) for c in FEASIBLE_CLIPS],
     output:
         clips=[CONTROL_DIR / "feasible" / f"{c}.npz" for c in FEASIBLE_CLIPS],
-        summary=CONTROL_DIR / "feasible_summary.tsv",
+        summary=report(CONTROL_DIR / "feasible_summary.tsv", category="Control",
+                       subcategory="Feasible references"),
         json=CONTROL_DIR / "feasible_summary.json",
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
@@ -91,6 +94,7 @@ rule feasible_references:
     threads: 1
     resources:
         mem_mb=800,
+        runtime=_minutes(5, 0.05 * CONTROL["feasibility"]["passes"], len(FEASIBLE_CLIPS)),
     conda:
         "../../envs/control.yaml"
     shell:
@@ -118,6 +122,7 @@ if CONTROL["policy"] == "train":
         threads: 1
         resources:
             mem_mb=2000,
+            runtime=policy_runtime(),
         conda:
             "../../envs/control.yaml"
         shell:
@@ -132,7 +137,8 @@ rule evaluate_policy:
         policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
     output:
         json=CONTROL_DIR / "{policy}" / "eval.json",
-        table=CONTROL_DIR / "{policy}" / "eval.tsv",
+        table=report(CONTROL_DIR / "{policy}" / "eval.tsv", category="Control",
+                     subcategory="Policy evaluation", labels={"policy": "{policy}"}),
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
         policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
@@ -147,6 +153,7 @@ rule evaluate_policy:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=lambda wc: _minutes(5, 0.1 * CONTROL["eval"]["episodes"], len(EVAL_CLIPS[wc.policy])),
     conda:
         "../../envs/control.yaml"
     shell:
@@ -163,7 +170,8 @@ rule render_policy:
         policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
     output:
         gif=CONTROL_DIR / "{policy}" / "render" / "{keyword}.gif",
-        strip=CONTROL_DIR / "{policy}" / "render" / "{keyword}.png",
+        strip=report(CONTROL_DIR / "{policy}" / "render" / "{keyword}.png", category="Control",
+                     subcategory="Renders", labels={"policy": "{policy}", "keyword": "{keyword}"}),
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
         policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
@@ -174,6 +182,7 @@ rule render_policy:
     threads: 1
     resources:
         mem_mb=1000,
+        runtime=10,
     conda:
         "../../envs/control.yaml"
     shell:

@@ -16,6 +16,7 @@ rule synthesize_eeg:
     threads: 1
     resources:
         mem_mb=synth_mem_mb,
+        runtime=eeg_runtime(5, 100, bytes_per_sample=4),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -44,6 +45,7 @@ rule synthesize_eeg_dataset:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=_minutes(10, len(SUBJECTS) / 200, subject_mb(4)),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -70,6 +72,7 @@ rule dataset_report:
     threads: 1
     resources:
         mem_mb=4000,
+        runtime=eeg_runtime(10, 200, bytes_per_sample=4),
     conda:
         "../../envs/eeg.yaml"
     shell:

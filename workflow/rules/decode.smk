@@ -19,6 +19,7 @@ rule eeg_features:
     threads: 1
     resources:
         mem_mb=preprocess_mem_mb,
+        runtime=eeg_runtime(10, 200),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -42,6 +43,7 @@ rule decode:
     threads: 1
     resources:
         mem_mb=decode_mem_mb,
+        runtime=decode_runtime,
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -54,7 +56,7 @@ rule accuracy_table:
     input:
         unpack(accuracy_table_inputs),
     output:
-        table=PATHS.accuracy_table,
+        table=report(PATHS.accuracy_table, category="EEG decoding", subcategory="Accuracy table"),
         rendered=PATHS.accuracy_table.with_suffix(".md"),
         pooled=directory(PATHS.pooled_confusion_dir),
     params:
@@ -67,6 +69,7 @@ rule accuracy_table:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=10,
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -91,6 +94,7 @@ rule decoding_report:
     threads: 1
     resources:
         mem_mb=1000,
+        runtime=15,
     conda:
         "../../envs/eeg.yaml"
     shell:

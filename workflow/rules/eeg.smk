@@ -19,6 +19,7 @@ rule preprocess_run:
     threads: 1
     resources:
         mem_mb=preprocess_mem_mb,
+        runtime=eeg_runtime(5, 50, per_run=True),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -48,6 +49,7 @@ rule clean_subject:
     threads: 1
     resources:
         mem_mb=preprocess_mem_mb,
+        runtime=eeg_runtime(10, 100),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -76,6 +78,7 @@ rule validate_preprocessing:
     threads: 1
     resources:
         mem_mb=preprocess_mem_mb,
+        runtime=eeg_runtime(10, 200),
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -88,7 +91,8 @@ rule preprocessing_table:
     input:
         expand(PATHS.preprocess_validation("{subject}"), subject=SUBJECTS),
     output:
-        PATHS.preprocess_validation_table,
+        report(PATHS.preprocess_validation_table, category="EEG preprocessing",
+               subcategory="Validation against the ground truth"),
     params:
         cfg=stage_config(),
     log:
@@ -98,6 +102,7 @@ rule preprocessing_table:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=10,
     conda:
         "../../envs/eeg.yaml"
     shell:

@@ -37,6 +37,7 @@ rule synthesize_motion:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=_minutes(5, 0.05, len(MOTION_CLIPS)),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -65,6 +66,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         threads: 1
         resources:
             mem_mb=500,
+            runtime=_minutes(5, 0.05, len(_clips)),
         conda:
             "../../envs/motion.yaml"
         shell:
@@ -89,6 +91,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         threads: 1
         resources:
             mem_mb=800,
+            runtime=retarget_runtime(len(_clips)),
         conda:
             "../../envs/motion.yaml"
         shell:
@@ -99,7 +102,7 @@ rule retarget_summary:
     input:
         [PATHS.retarget_metrics(c) for c in sorted(MOTION_CLIPS)],
     output:
-        PATHS.retarget_summary,
+        report(PATHS.retarget_summary, category="Motion", subcategory="Retargeting"),
     params:
         cfg=stage_config("vocabulary", "motion", "robot"),
     log:
@@ -109,6 +112,7 @@ rule retarget_summary:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=10,
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -141,6 +145,7 @@ rule motion_training_set:
     threads: 1
     resources:
         mem_mb=800,
+        runtime=_minutes(10, 0.05, len(MOTION_CLIPS)),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -163,6 +168,7 @@ rule train_motion_tokenizer:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=motion_train_runtime("tokenizer"),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -186,6 +192,7 @@ rule train_motion_lm:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=motion_train_runtime("lm"),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -209,6 +216,7 @@ rule train_motion_judge:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=motion_train_runtime("judge"),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -234,6 +242,7 @@ rule generate_motion:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=_minutes(10, 0.2, len(GENERATED_CLIPS)),
     conda:
         "../../envs/motion.yaml"
     shell:
@@ -252,7 +261,7 @@ rule evaluate_motion_generation:
         robot_library=[PATHS.robot_clip(c) for c in sorted(MOTION_CLIPS)],
         robot_generated=[PATHS.robot_generated_clip(n) for n in GENERATED_CLIPS],
     output:
-        table=PATHS.generation_eval,
+        table=report(PATHS.generation_eval, category="Motion", subcategory="Generation"),
         markdown=PATHS.generation_eval.with_suffix(".md"),
         json=PATHS.generation_eval.with_suffix(".json"),
     params:
@@ -264,6 +273,7 @@ rule evaluate_motion_generation:
     threads: 1
     resources:
         mem_mb=1500,
+        runtime=_minutes(10, 0.05, len(MOTION_CLIPS) + len(GENERATED_CLIPS)),
     conda:
         "../../envs/motion.yaml"
     shell:

@@ -5,7 +5,8 @@ rule subject_report:
     input:
         report_fragments,
     output:
-        PATHS.subject_report("{subject}"),
+        report(PATHS.subject_report("{subject}"), category="Subject reports",
+               labels={"subject": "{subject}"}),
     params:
         cfg=stage_config(),
     log:
@@ -15,6 +16,7 @@ rule subject_report:
     threads: 1
     resources:
         mem_mb=1000,
+        runtime=15,
     conda:
         "../../envs/report.yaml"
     shell:
