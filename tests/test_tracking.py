@@ -5,6 +5,9 @@ from __future__ import annotations
 
 import os
 import time
+from collections import Counter
+
+import pytest
 
 from e2h.tracking import (
     EXPERIMENT_KIND_TAG,
@@ -59,10 +62,10 @@ def test_tracking_uri_precedence(monkeypatch, tmp_path):
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "sqlite:///x.db"
 
 
-def _experiment(uri: str):
+def _experiment(uri: str, name: str = CONFIG["tracking"]["experiment"]):
     from mlflow.tracking import MlflowClient
 
-    return MlflowClient(tracking_uri=uri).get_experiment_by_name(CONFIG["tracking"]["experiment"])
+    return MlflowClient(tracking_uri=uri).get_experiment_by_name(name)
 
 
 def test_experiment_opens_on_its_runs(mlflow_uri, monkeypatch):
@@ -132,3 +135,46 @@ def test_one_parent_run_per_invocation_and_reruns_keep_one_run_per_key(mlflow_ur
                  for r in find_runs(CONFIG, **{"e2h.role": "invocation"})}
     assert remaining == {second: "FAILED", third: "FINISHED"}
     assert len(find_runs(CONFIG, stage="decode")) == 2
+
+
+def tiny_run_tracking_problems(workdir) -> list[str]:
+    """What is wrong with the MLflow record of a finished tiny run in ``workdir``: every stage
+    run (the five formerly silent rules included) a child of a FINISHED invocation run, runs
+    that span their jobs, the experiment marked as model development. Empty when all holds."""
+    from e2h.config import load_config
+
+    config = {"results_dir": str(workdir / "results")}
+    runs = find_runs(config)
+    parents = {r.info.run_id: r for r in runs if r.data.tags.get("e2h.role") == "invocation"}
+    stage_runs = [r for r in runs if "stage" in r.data.tags]
+    problems, stages, longest = [], Counter(), {}
+    for run in stage_runs:
+        stage = run.data.tags["stage"]
+        stages[stage] += 1
+        parent = parents.get(run.data.tags.get(PARENT_TAG))
+        if parent is None or parent.info.status != "FINISHED":
+            problems.append(f"{run.info.run_name}: no FINISHED parent")
+        duration = (run.info.end_time - run.info.start_time) / 1000
+        longest[stage] = max(longest.get(stage, 0.0), duration)
+        wall = run.data.metrics.get("job_wall_s", 0.0)
+        rss = run.data.metrics.get("job_peak_rss_mb", 0.0)
+        if wall < 1.0 or rss < 50 or duration > wall + 1:
+            problems.append(f"{run.info.run_name}: {duration:.2f} s, job {wall} s, {rss} MB")
+    # a job's first run spans its start-up (a job with several runs splits its time among them)
+    problems += [f"{stage}: longest run {d:.2f} s" for stage, d in longest.items() if d < 1.0]
+    tiny = load_config(overrides={"preset": "tiny"})["synth"]["eeg"]
+    n_runs = tiny["n_subjects"] * tiny["n_sessions"] * tiny["runs_per_session"]
+    expected = {"preprocess_run": n_runs, "eeg_features": tiny["n_subjects"],
+                "import_motion": 2, "synthesize_motion": 1, "preprocessing_table": 1}
+    found = {k: stages.get(k, 0) for k in expected}
+    if found != expected:
+        problems.append(f"runs of the formerly silent rules: {found}, expected {expected}")
+    kind = _experiment(tracking_uri(config), "e2h").tags.get(EXPERIMENT_KIND_TAG)
+    if kind != "custom_model_development":
+        problems.append(f"experiment kind {kind!r}")
+    return problems
+
+
+@pytest.mark.slow
+def test_tiny_run_is_one_parent_per_invocation_with_every_stage_as_child(tiny_run):
+    assert tiny_run_tracking_problems(tiny_run) == []

@@ -1,0 +1,135 @@
+"""Resume: a run killed mid-way (SIGTERM, then SIGKILL of its process group, as a crashed node
+would leave it), then re-run: nothing completed is recomputed, no MLflow run is duplicated, and
+no half-written or temporary file remains."""
+
+from __future__ import annotations
+
+import os
+import re
+import signal
+import subprocess
+import sys
+import time
+from collections import Counter
+from pathlib import Path
+
+import pytest
+
+from e2h_testing import REPO, snakemake
+
+pytestmark = pytest.mark.slow
+
+# The motion stage of the tiny preset: synthesize_motion, import_motion_b000/b001,
+# retarget_b000/b001, retarget_summary (6 jobs, CPU-light).
+TARGET = "results/motion/retarget_summary.tsv"
+FINISHED = re.compile(r"Finished jobid: \d+ \(Rule: (\S+)\)")
+# e2h.io_utils.atomic_path / atomic_dir: ".{stem}.{8 random chars}{suffix}" beside the output
+TEMPORARY = re.compile(r"^\.[^/]+\.[a-z0-9_]{8}(\.[A-Za-z0-9]+)*$")
+
+
+def _start(workdir: Path, log: Path) -> subprocess.Popen:
+    env = {**os.environ, "PATH": f"{Path(sys.executable).parent}{os.pathsep}{os.environ['PATH']}",
+           "MPLBACKEND": "Agg"}
+    env.pop("MLFLOW_TRACKING_URI", None)
+    cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"),
+           "--directory", str(workdir), "--cores", "1", "--config", "preset=tiny", TARGET]
+    with open(log, "w") as out:
+        return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
+                                start_new_session=True)
+
+
+def _kill_after(process: subprocess.Popen, log: Path, n_finished: int) -> list[str]:
+    """Wait until ``n_finished`` jobs finished, then SIGTERM snakemake and, 3 s later, SIGKILL
+    its whole process group (the running job included). The rules of the finished jobs."""
+    deadline = time.time() + 900
+    while len(FINISHED.findall(log.read_text())) < n_finished:
+        assert process.poll() is None, log.read_text()[-3000:]
+        assert time.time() < deadline, "the first jobs did not finish in 15 min"
+        time.sleep(0.2)
+    process.send_signal(signal.SIGTERM)
+    try:
+        process.wait(timeout=3)
+    except subprocess.TimeoutExpired:
+        pass
+    try:
+        os.killpg(process.pid, signal.SIGKILL)
+    except ProcessLookupError:
+        pass
+    process.wait(timeout=60)
+    return FINISHED.findall(log.read_text())
+
+
+def _outputs(workdir: Path) -> dict[str, int]:
+    return {str(p.relative_to(workdir)): p.stat().st_mtime_ns
+            for root in ("results", "resources") for p in (workdir / root).rglob("*")
+            if p.is_file() and "mlartifacts" not in p.parts and not p.name.startswith("mlflow.db")}
+
+
+def _job_outputs(rule: str) -> list[str]:
+    """The files the tiny preset's motion job ``rule`` writes (relative to the workdir)."""
+    from e2h.config import load_config
+    from e2h.motion.sources import clip_batches
+    from e2h.synth.motion import clip_names
+    from e2h.workflow_paths import WorkflowPaths
+
+    config = load_config(overrides={"preset": "tiny"})
+    paths = WorkflowPaths.from_config(config)
+    clips = sorted(clip_names(config))
+    if rule == "synthesize_motion":
+        return [str(paths.synth_motion_dir / f"{c}.npz") for c in clips]
+    if rule == "retarget_summary":
+        return [str(paths.retarget_summary)]
+    stage, batch = rule.rsplit("_", 1)
+    batch_clips = clip_batches(clips, config["motion"]["batch_size"])[batch]
+    if stage == "import_motion":
+        return [str(paths.motion_library_clip(c)) for c in batch_clips]
+    return [str(f(c)) for c in batch_clips
+            for f in (paths.robot_clip, paths.retarget_metrics, paths.retarget_figure)]
+
+
+def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
+    from e2h.tracking import PARENT_TAG, RUN_KEY_TAG, find_runs
+
+    started = time.time()
+    first_log = tmp_path / "first.log"
+    finished = _kill_after(_start(tmp_path, first_log), first_log, n_finished=2)
+    assert finished[0] == "synthesize_motion" and len(finished) in (2, 3), finished
+    assert not (tmp_path / TARGET).exists()
+    before = _outputs(tmp_path)
+
+    # a crash leaves the working directory locked; the user unlocks it and runs again
+    unlocked = snakemake(tmp_path, "--unlock", "--config", "preset=tiny", TARGET)
+    assert unlocked.returncode == 0, unlocked.stderr[-2000:]
+    done = snakemake(tmp_path, "--config", "preset=tiny", TARGET)
+    output = done.stdout + done.stderr
+    assert done.returncode == 0, output[-3000:]
+    rerun = FINISHED.findall(output)
+
+    # every job ran exactly once over the two invocations: none finished before was redone
+    jobs = Counter(finished + rerun)
+    assert set(jobs) == {"synthesize_motion", "import_motion_b000", "import_motion_b001",
+                         "retarget_b000", "retarget_b001", "retarget_summary"}, jobs
+    assert set(jobs.values()) == {1}, jobs
+    after = _outputs(tmp_path)
+    completed = [path for rule in finished for path in _job_outputs(rule)]
+    assert completed and all(path in before for path in completed)
+    assert {path: after[path] for path in completed} == {path: before[path] for path in completed}
+
+    # no temporary sibling of an atomic write, no snakemake incomplete marker
+    leftovers = [str(p.relative_to(tmp_path)) for root in ("results", "resources")
+                 for p in (tmp_path / root).rglob(".*") if TEMPORARY.match(p.name)]
+    assert leftovers == []
+    incomplete = tmp_path / ".snakemake" / "incomplete"
+    assert not incomplete.exists() or not any(incomplete.iterdir())
+
+    # one active MLflow run per key; the re-run's under its own parent
+    config = {"results_dir": str(tmp_path / "results")}
+    runs = [r for r in find_runs(config) if RUN_KEY_TAG in r.data.tags]
+    keys = Counter(r.data.tags[RUN_KEY_TAG] for r in runs)
+    assert keys and set(keys.values()) == {1}, keys
+    assert keys["synthesize_motion"] == 1 and keys["retarget_summary"] == 1
+    assert sum(k.startswith("import_motion") for k in keys) == 2
+    assert sum(k.startswith("retarget/") for k in keys) == 6
+    parents = {r.data.tags.get(PARENT_TAG) for r in runs}
+    assert None not in parents and len(parents) == 2
+    print(f"resume test: {time.time() - started:.0f} s; first run finished {finished}")
