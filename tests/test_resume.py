@@ -17,8 +17,6 @@ import pytest
 
 from e2h_testing import REPO, snakemake
 
-pytestmark = pytest.mark.slow
-
 # The motion stage of the tiny preset: synthesize_motion, import_motion_b000/b001,
 # retarget_b000/b001, retarget_summary (6 jobs, CPU-light).
 TARGET = "results/motion/retarget_summary.tsv"
@@ -87,6 +85,7 @@ def _job_outputs(rule: str) -> list[str]:
             for f in (paths.robot_clip, paths.retarget_metrics, paths.retarget_figure)]
 
 
+@pytest.mark.slow
 def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
     from e2h.tracking import PARENT_TAG, RUN_KEY_TAG, find_runs
 
@@ -133,3 +132,29 @@ def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
     parents = {r.data.tags.get(PARENT_TAG) for r in runs}
     assert None not in parents and len(parents) == 2
     print(f"resume test: {time.time() - started:.0f} s; first run finished {finished}")
+
+
+_SIGTERMED = """
+import os, signal, sys, time
+from pathlib import Path
+from e2h import cli
+from e2h.io_utils import atomic_path
+signal.signal(signal.SIGTERM, cli._exit_on_sigterm)  # what cli.main installs
+with atomic_path(Path(sys.argv[1])) as tmp:
+    tmp.write_text("half")
+    print(tmp, flush=True)
+    os.kill(os.getpid(), signal.SIGTERM)
+    time.sleep(30)
+"""
+
+
+def test_a_sigterm_mid_write_leaves_no_file(tmp_path):
+    """scancel (and a user's kill) send SIGTERM: the command exits 143 through SystemExit, so
+    the atomic writer removes its temporary file and the output is never half there."""
+    out = tmp_path / "table.tsv"
+    done = subprocess.run([sys.executable, "-c", _SIGTERMED, str(out)], capture_output=True,
+                          text=True, timeout=60)
+    temporary = Path(done.stdout.strip())
+    assert done.returncode == 143, done.stderr[-2000:]
+    assert temporary.parent == tmp_path and TEMPORARY.match(temporary.name)
+    assert list(tmp_path.iterdir()) == []

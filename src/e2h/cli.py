@@ -9,6 +9,7 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
 import time
 
@@ -38,10 +39,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _exit_on_sigterm(signum: int, frame) -> None:
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
     from e2h.tracking import mark_job_start
 
     mark_job_start(STARTED if argv is None else None)
+    # SIGTERM (scancel, a killed snakemake's jobs) ends the command through SystemExit, so the
+    # atomic writers' cleanup runs and no temporary file is left beside an output.
+    if argv is None:
+        signal.signal(signal.SIGTERM, _exit_on_sigterm)
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
