@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 import os
 import re
+import signal
 import socket
 import subprocess
 import sys
@@ -99,7 +100,7 @@ from e2h.tracking import RunKey, log_run
 import mlflow  # imported before the barrier, so both children log at the same moment
 ready, go, subject = Path(sys.argv[1]), Path(sys.argv[2]), sys.argv[3]
 ready.touch()
-deadline = time.time() + 60
+deadline = time.time() + 300
 while not go.exists() and time.time() < deadline:
     time.sleep(0.01)
 log_run({"tracking": {"experiment": "e2h-server"}, "results_dir": sys.argv[4]},
@@ -116,7 +117,8 @@ def _free_port() -> int:
 @pytest.fixture()
 def mlflow_server(tmp_path):
     """`mlflow server` on a free loopback port with a SQLite store; its URI. Skips the test
-    when the server does not answer /health within 90 s."""
+    when the server does not answer /health within 300 s (its first start migrates the
+    database)."""
     port = _free_port()
     log = open(tmp_path / "server.log", "w")
     server = subprocess.Popen(
@@ -126,7 +128,7 @@ def mlflow_server(tmp_path):
         stdout=log, stderr=subprocess.STDOUT, start_new_session=True)
     uri = f"http://127.0.0.1:{port}"
     try:
-        deadline = time.time() + 90
+        deadline = time.time() + 300
         while True:
             try:
                 with urllib.request.urlopen(f"{uri}/health", timeout=2) as answer:
@@ -139,12 +141,17 @@ def mlflow_server(tmp_path):
                 pytest.skip(f"mlflow server did not start: {tail}")
             time.sleep(0.5)
         yield uri
-    finally:
-        server.terminate()
+    finally:  # the server and its workers (its own process group)
+        os.killpg(server.pid, signal.SIGTERM)
         try:
             server.wait(timeout=20)
         except subprocess.TimeoutExpired:
-            server.kill()
+            pass
+        try:
+            os.killpg(server.pid, signal.SIGKILL)
+        except ProcessLookupError:
+            pass
+        server.wait(timeout=20)
         log.close()
 
 
@@ -157,14 +164,14 @@ def _log_concurrently(tmp_path: Path, uri: str, subjects: list[str], env: dict) 
         children.append((ready, subprocess.Popen(
             [sys.executable, "-c", _CHILD, str(ready), str(go), subject, str(tmp_path)],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
-    deadline = time.time() + 120
+    deadline = time.time() + 300
     while not all(r.exists() for r, _ in children) and time.time() < deadline:
         assert all(p.poll() is None for _, p in children), [p.communicate()[0] for _, p in
                                                             children if p.poll() is not None]
         time.sleep(0.05)
     go.touch()
     for _, child in children:
-        out, _ = child.communicate(timeout=120)
+        out, _ = child.communicate(timeout=300)
         assert child.returncode == 0, out[-2000:]
 
 
