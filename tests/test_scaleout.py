@@ -33,6 +33,7 @@ def _dry_run_jobs(output: str) -> list[tuple[str, dict[str, str]]]:
     return jobs
 
 
+@pytest.mark.slow  # a CLI dry run of the 376-job paper DAG
 def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
     """`snakemake -n --workflow-profile workflow/profiles/slurm --config preset=paper` through
     the real executor plugin: job counts per rule follow the config, and every job carries
@@ -141,12 +142,7 @@ def mlflow_server(tmp_path):
                 pytest.skip(f"mlflow server did not start: {tail}")
             time.sleep(0.5)
         yield uri
-    finally:  # the server and its workers (its own process group)
-        os.killpg(server.pid, signal.SIGTERM)
-        try:
-            server.wait(timeout=20)
-        except subprocess.TimeoutExpired:
-            pass
+    finally:  # the server and its workers (its own process group); its store is thrown away
         try:
             os.killpg(server.pid, signal.SIGKILL)
         except ProcessLookupError:
@@ -175,6 +171,7 @@ def _log_concurrently(tmp_path: Path, uri: str, subjects: list[str], env: dict) 
         assert child.returncode == 0, out[-2000:]
 
 
+@pytest.mark.slow  # ~30 s: a server start and three MLflow imports
 def test_concurrent_jobs_log_to_a_tracking_server(mlflow_server, tmp_path, monkeypatch):
     from e2h.tracking import INVOCATION_ENV, PARENT_TAG, find_runs, start_invocation
 
@@ -185,12 +182,8 @@ def test_concurrent_jobs_log_to_a_tracking_server(mlflow_server, tmp_path, monke
     env = {**os.environ, "MLFLOW_TRACKING_URI": mlflow_server}
     assert env[INVOCATION_ENV]
 
-    _log_concurrently(tmp_path, mlflow_server, ["1", "2"], env)  # different keys at once
-    runs = find_runs(config, stage="decode")
-    assert sorted(r.data.tags["subject"] for r in runs) == ["1", "2"]
-    assert {r.data.tags[PARENT_TAG] for r in runs} == {parent}
-
-    _log_concurrently(tmp_path, mlflow_server, ["1", "1"], env)  # the same key at once
+    # three jobs released at once: two log the same key, one another (a re-run racing a run)
+    _log_concurrently(tmp_path, mlflow_server, ["1", "1", "2"], env)
     runs = find_runs(config, stage="decode")
     assert sorted(r.data.tags["subject"] for r in runs) == ["1", "2"]
     assert {r.data.tags[PARENT_TAG] for r in runs} == {parent}
