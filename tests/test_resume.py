@@ -30,7 +30,7 @@ def _start(workdir: Path, log: Path) -> subprocess.Popen:
            "MPLBACKEND": "Agg"}
     env.pop("MLFLOW_TRACKING_URI", None)
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"),
-           "--directory", str(workdir), "--cores", "1", "--config", "preset=tiny", TARGET]
+           "--directory", str(workdir), "--cores", "1", TARGET, "--config", "preset=tiny"]
     with open(log, "w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
                                 start_new_session=True)
@@ -97,9 +97,9 @@ def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
     before = _outputs(tmp_path)
 
     # a crash leaves the working directory locked; the user unlocks it and runs again
-    unlocked = snakemake(tmp_path, "--unlock", "--config", "preset=tiny", TARGET)
+    unlocked = snakemake(tmp_path, TARGET, "--unlock", "--config", "preset=tiny")
     assert unlocked.returncode == 0, unlocked.stderr[-2000:]
-    done = snakemake(tmp_path, "--config", "preset=tiny", TARGET)
+    done = snakemake(tmp_path, TARGET, "--config", "preset=tiny")
     output = done.stdout + done.stderr
     assert done.returncode == 0, output[-3000:]
     rerun = FINISHED.findall(output)
