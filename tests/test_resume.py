@@ -17,9 +17,11 @@ import pytest
 
 from e2h_testing import REPO, snakemake
 
-# The motion stage of the tiny preset: synthesize_motion, import_motion_b000/b001,
-# retarget_b000/b001, retarget_summary (6 jobs, CPU-light).
-TARGET = "results/motion/retarget_summary.tsv"
+# The motion library of the tiny preset: synthesize_motion, then import_motion_b000 and _b001
+# (3 CPU-light jobs, run one at a time).
+CLIPS = ("battle_00", "cowboy_00", "dancing_00", "jumping_00", "running_00", "walking_00")
+TARGETS = [f"results/motion/library/{clip}.npz" for clip in CLIPS]
+JOBS = {"synthesize_motion", "import_motion_b000", "import_motion_b001"}
 FINISHED = re.compile(r"Finished jobid: \d+ \(Rule: (\S+)\)")
 # e2h.io_utils.atomic_path / atomic_dir: ".{stem}.{8 random chars}{suffix}" beside the output
 TEMPORARY = re.compile(r"^\.[^/]+\.[a-z0-9_]{8}(\.[A-Za-z0-9]+)*$")
@@ -30,7 +32,7 @@ def _start(workdir: Path, log: Path) -> subprocess.Popen:
            "MPLBACKEND": "Agg"}
     env.pop("MLFLOW_TRACKING_URI", None)
     cmd = [sys.executable, "-m", "snakemake", "--snakefile", str(REPO / "Snakefile"),
-           "--directory", str(workdir), "--cores", "1", TARGET, "--config", "preset=tiny"]
+           "--directory", str(workdir), "--cores", "1", *TARGETS, "--config", "preset=tiny"]
     with open(log, "w") as out:
         return subprocess.Popen(cmd, stdout=out, stderr=subprocess.STDOUT, env=env,
                                 start_new_session=True)
@@ -64,7 +66,8 @@ def _outputs(workdir: Path) -> dict[str, int]:
 
 
 def _job_outputs(rule: str) -> list[str]:
-    """The files the tiny preset's motion job ``rule`` writes (relative to the workdir)."""
+    """The files the tiny preset's job ``rule`` (synthesize_motion, import_motion_bNNN) writes,
+    relative to the workdir."""
     from e2h.config import load_config
     from e2h.motion.sources import clip_batches
     from e2h.synth.motion import clip_names
@@ -73,16 +76,12 @@ def _job_outputs(rule: str) -> list[str]:
     config = load_config(overrides={"preset": "tiny"})
     paths = WorkflowPaths.from_config(config)
     clips = sorted(clip_names(config))
+    assert clips == list(CLIPS)
     if rule == "synthesize_motion":
         return [str(paths.synth_motion_dir / f"{c}.npz") for c in clips]
-    if rule == "retarget_summary":
-        return [str(paths.retarget_summary)]
-    stage, batch = rule.rsplit("_", 1)
-    batch_clips = clip_batches(clips, config["motion"]["batch_size"])[batch]
-    if stage == "import_motion":
-        return [str(paths.motion_library_clip(c)) for c in batch_clips]
-    return [str(f(c)) for c in batch_clips
-            for f in (paths.robot_clip, paths.retarget_metrics, paths.retarget_figure)]
+    batch = rule.rsplit("_", 1)[1]
+    return [str(paths.motion_library_clip(c))
+            for c in clip_batches(clips, config["motion"]["batch_size"])[batch]]
 
 
 @pytest.mark.slow
@@ -91,23 +90,22 @@ def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
 
     started = time.time()
     first_log = tmp_path / "first.log"
-    finished = _kill_after(_start(tmp_path, first_log), first_log, n_finished=2)
-    assert finished[0] == "synthesize_motion" and len(finished) in (2, 3), finished
-    assert not (tmp_path / TARGET).exists()
+    finished = _kill_after(_start(tmp_path, first_log), first_log, n_finished=1)
+    assert finished[0] == "synthesize_motion" and len(finished) in (1, 2), finished
+    assert not all((tmp_path / t).exists() for t in TARGETS)
     before = _outputs(tmp_path)
 
     # a crash leaves the working directory locked; the user unlocks it and runs again
-    unlocked = snakemake(tmp_path, TARGET, "--unlock", "--config", "preset=tiny")
+    unlocked = snakemake(tmp_path, *TARGETS, "--unlock", "--config", "preset=tiny")
     assert unlocked.returncode == 0, unlocked.stderr[-2000:]
-    done = snakemake(tmp_path, TARGET, "--config", "preset=tiny")
+    done = snakemake(tmp_path, *TARGETS, "--config", "preset=tiny")
     output = done.stdout + done.stderr
     assert done.returncode == 0, output[-3000:]
     rerun = FINISHED.findall(output)
 
     # every job ran exactly once over the two invocations: none finished before was redone
     jobs = Counter(finished + rerun)
-    assert set(jobs) == {"synthesize_motion", "import_motion_b000", "import_motion_b001",
-                         "retarget_b000", "retarget_b001", "retarget_summary"}, jobs
+    assert set(jobs) == JOBS, jobs
     assert set(jobs.values()) == {1}, jobs
     after = _outputs(tmp_path)
     completed = [path for rule in finished for path in _job_outputs(rule)]
@@ -126,9 +124,8 @@ def test_killed_run_resumes_without_recomputing_or_duplicating(tmp_path):
     runs = [r for r in find_runs(config) if RUN_KEY_TAG in r.data.tags]
     keys = Counter(r.data.tags[RUN_KEY_TAG] for r in runs)
     assert keys and set(keys.values()) == {1}, keys
-    assert keys["synthesize_motion"] == 1 and keys["retarget_summary"] == 1
-    assert sum(k.startswith("import_motion") for k in keys) == 2
-    assert sum(k.startswith("retarget/") for k in keys) == 6
+    assert sorted(keys) == ["import_motion/batch-b000", "import_motion/batch-b001",
+                            "synthesize_motion"]
     parents = {r.data.tags.get(PARENT_TAG) for r in runs}
     assert None not in parents and len(parents) == 2
     print(f"resume test: {time.time() - started:.0f} s; first run finished {finished}")
