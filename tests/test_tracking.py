@@ -1,8 +1,28 @@
-"""MLflow helper: one active run per rule and wildcards, standard tags, URI precedence."""
+"""MLflow helper: one active run per rule and wildcards, standard tags, URI precedence, one
+parent run per snakemake invocation, runs that span their jobs, the experiment's kind."""
 
 from __future__ import annotations
 
-from e2h.tracking import RunKey, find_runs, log_run, tracking_uri
+import os
+import time
+from collections import Counter
+
+import pytest
+
+from e2h.tracking import (
+    EXPERIMENT_KIND_TAG,
+    INVOCATION_ENV,
+    INVOCATION_TAG,
+    PARENT_TAG,
+    RunKey,
+    find_runs,
+    finish_invocation,
+    log_run,
+    mark_job_start,
+    new_invocation_id,
+    start_invocation,
+    tracking_uri,
+)
 
 CONFIG = {"seed": 1, "tracking": {"experiment": "e2h-test"}}
 
@@ -40,3 +60,121 @@ def test_tracking_uri_precedence(monkeypatch, tmp_path):
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "http://mlflow:5000"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:///x.db")
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "sqlite:///x.db"
+
+
+def _experiment(uri: str, name: str = CONFIG["tracking"]["experiment"]):
+    from mlflow.tracking import MlflowClient
+
+    return MlflowClient(tracking_uri=uri).get_experiment_by_name(name)
+
+
+def test_experiment_opens_on_its_runs(mlflow_uri, monkeypatch):
+    """MLflow 3's UI picks an experiment's landing page from mlflow.experimentKind: without it,
+    an experiment with no traces opens on the GenAI onboarding page instead of the runs."""
+    from mlflow.tracking import MlflowClient
+
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    MlflowClient(tracking_uri=mlflow_uri).create_experiment("e2h-test")  # as before this change
+    assert EXPERIMENT_KIND_TAG not in _experiment(mlflow_uri).tags
+    log_run(CONFIG, RunKey("synthesize_eeg", subject="01"))
+    assert _experiment(mlflow_uri).tags[EXPERIMENT_KIND_TAG] == "custom_model_development"
+
+
+def test_a_run_spans_its_job_and_records_wall_time_and_memory(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    import e2h.tracking
+
+    for name in ("_job_start", "_last_run_end"):  # restored after the test
+        monkeypatch.setattr(e2h.tracking, name, getattr(e2h.tracking, name))
+    started = time.time() - 30.0  # a job that has worked for 30 s before it logs
+    mark_job_start(started)
+    first = find_runs(CONFIG, RunKey("decode", subject="01", vocab="6"))  # nothing yet
+    assert first == []
+    run_a = log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    run_b = log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    a, b = (find_runs(CONFIG, RunKey("decode", subject="01", vocab=v))[0] for v in ("6", "24"))
+    assert (a.info.run_id, b.info.run_id) == (run_a, run_b)
+    assert abs(a.info.start_time - started * 1000) < 1
+    assert a.info.end_time - a.info.start_time >= 30_000
+    assert a.data.metrics["job_wall_s"] >= 30.0 and a.data.metrics["job_peak_rss_mb"] > 10
+    # the second run of the same job starts where the first ended
+    assert b.info.start_time == a.info.end_time and b.info.end_time >= b.info.start_time
+    assert PARENT_TAG not in a.data.tags  # no snakemake invocation, no parent
+
+
+def test_one_parent_run_per_invocation_and_reruns_keep_one_run_per_key(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    first = start_invocation(CONFIG, new_invocation_id(), command=["snakemake", "--cores", "2"])
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    assert finish_invocation(CONFIG, success=True) == first
+    runs = find_runs(CONFIG, stage="decode")
+    assert len(runs) == 2 and {r.data.tags[PARENT_TAG] for r in runs} == {first}
+    parent = find_runs(CONFIG, **{INVOCATION_TAG: os.environ[INVOCATION_ENV],
+                                  "e2h.role": "invocation"})
+    assert [p.info.run_id for p in parent] == [first]
+    assert parent[0].info.status == "FINISHED" and parent[0].info.run_name.startswith("snakemake ")
+    assert parent[0].data.params["command"] == "snakemake --cores 2"
+    assert "stage" not in parent[0].data.tags  # stage searches see the stage runs only
+
+    # a second invocation re-runs one rule: its run moves to the new parent, the old one stays
+    second = start_invocation(CONFIG, new_invocation_id())
+    assert second != first
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="6"))
+    assert finish_invocation(CONFIG, success=False) == second
+    parents = {r.data.tags["vocab"]: r.data.tags[PARENT_TAG]
+               for r in find_runs(CONFIG, stage="decode")}
+    assert parents == {"6": second, "24": first}
+    assert len(find_runs(CONFIG, **{"e2h.role": "invocation"})) == 2
+
+    # a third re-runs the other: the first parent has no child left and is deleted
+    third = start_invocation(CONFIG, new_invocation_id())
+    log_run(CONFIG, RunKey("decode", subject="01", vocab="24"))
+    finish_invocation(CONFIG, success=True)
+    remaining = {r.info.run_id: r.info.status
+                 for r in find_runs(CONFIG, **{"e2h.role": "invocation"})}
+    assert remaining == {second: "FAILED", third: "FINISHED"}
+    assert len(find_runs(CONFIG, stage="decode")) == 2
+
+
+def tiny_run_tracking_problems(workdir) -> list[str]:
+    """What is wrong with the MLflow record of a finished tiny run in ``workdir``: every stage
+    run (the five formerly silent rules included) a child of a FINISHED invocation run, runs
+    that span their jobs, the experiment marked as model development. Empty when all holds."""
+    from e2h.config import load_config
+
+    config = {"results_dir": str(workdir / "results")}
+    runs = find_runs(config)
+    parents = {r.info.run_id: r for r in runs if r.data.tags.get("e2h.role") == "invocation"}
+    stage_runs = [r for r in runs if "stage" in r.data.tags]
+    problems, stages, longest = [], Counter(), {}
+    for run in stage_runs:
+        stage = run.data.tags["stage"]
+        stages[stage] += 1
+        parent = parents.get(run.data.tags.get(PARENT_TAG))
+        if parent is None or parent.info.status != "FINISHED":
+            problems.append(f"{run.info.run_name}: no FINISHED parent")
+        duration = (run.info.end_time - run.info.start_time) / 1000
+        longest[stage] = max(longest.get(stage, 0.0), duration)
+        wall = run.data.metrics.get("job_wall_s", 0.0)
+        rss = run.data.metrics.get("job_peak_rss_mb", 0.0)
+        if wall < 1.0 or rss < 50 or duration > wall + 1:
+            problems.append(f"{run.info.run_name}: {duration:.2f} s, job {wall} s, {rss} MB")
+    # a job's first run spans its start-up (a job with several runs splits its time among them)
+    problems += [f"{stage}: longest run {d:.2f} s" for stage, d in longest.items() if d < 1.0]
+    tiny = load_config(overrides={"preset": "tiny"})["synth"]["eeg"]
+    n_runs = tiny["n_subjects"] * tiny["n_sessions"] * tiny["runs_per_session"]
+    expected = {"preprocess_run": n_runs, "eeg_features": tiny["n_subjects"],
+                "import_motion": 2, "synthesize_motion": 1, "preprocessing_table": 1}
+    found = {k: stages.get(k, 0) for k in expected}
+    if found != expected:
+        problems.append(f"runs of the formerly silent rules: {found}, expected {expected}")
+    kind = _experiment(tracking_uri(config), "e2h").tags.get(EXPERIMENT_KIND_TAG)
+    if kind != "custom_model_development":
+        problems.append(f"experiment kind {kind!r}")
+    return problems
+
+
+@pytest.mark.slow
+def test_tiny_run_is_one_parent_per_invocation_with_every_stage_as_child(tiny_run):
+    assert tiny_run_tracking_problems(tiny_run) == []

@@ -9,7 +9,13 @@ from __future__ import annotations
 import argparse
 import importlib
 import logging
+import signal
 import sys
+import time
+
+# When the job's process got here (the console script imports this module first): the start
+# of the MLflow run(s) the command logs.
+STARTED = time.time()
 
 COMMAND_MODULES = (
     "e2h.synth.commands",
@@ -35,7 +41,18 @@ def build_parser() -> argparse.ArgumentParser:
     return parser
 
 
+def _exit_on_sigterm(signum: int, frame) -> None:
+    raise SystemExit(128 + signum)
+
+
 def main(argv: list[str] | None = None) -> int:
+    from e2h.tracking import mark_job_start
+
+    mark_job_start(STARTED if argv is None else None)
+    # SIGTERM (scancel, a killed snakemake's jobs) ends the command through SystemExit, so the
+    # atomic writers' cleanup runs and no temporary file is left beside an output.
+    if argv is None:
+        signal.signal(signal.SIGTERM, _exit_on_sigterm)
     parser = build_parser()
     args = parser.parse_args(argv)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
