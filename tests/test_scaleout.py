@@ -64,25 +64,28 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
                    "eeg_features", "decoding_report", "subject_report")
     expected = {rule: subjects for rule in per_subject}
     expected |= {"preprocess_run": subjects * runs, "decode": subjects * 2,  # 6 and 24 words
-                 "render_policy": len(config["vocabulary"]["subset6"])}
+                 "render_policy": len(config["vocabulary"]["subset6"]),
+                 "closed_loop": subjects * 2 * len(config["closedloop"]["strategies"]),
+                 "closed_loop_report": subjects}
     expected |= {rule: 1 for rule in (
         "synthesize_eeg_dataset", "preprocessing_table", "accuracy_table", "synthesize_motion",
         "retarget_summary", "motion_training_set", "train_motion_tokenizer", "train_motion_lm",
         "train_motion_judge", "generate_motion", "evaluate_motion_generation",
-        "check_references", "feasible_references", "train_policy", "evaluate_policy", "all")}
+        "check_references", "feasible_references", "train_policy", "evaluate_policy",
+        "execute_motions", "closed_loop_summary", "summary_report", "all")}
     assert (subjects, runs, clips, batches) == (10, 24, 192, 12)
     assert {k: counts[k] for k in expected} == expected
     assert sum(n for k, n in counts.items() if k.startswith("import_motion_b")) == batches
     assert sum(n for k, n in counts.items() if k.startswith("retarget_b")) == batches
-    # (rules of later stages, e.g. the closed loop, are counted by their own tests)
 
     for name, resources in jobs:
         if name == "all":
             continue
         assert resources.get("slurm_partition") == "compute", (name, resources)
         assert int(resources["runtime"]) >= 5, (name, resources)
-        # decode's memory follows its input's size, known only once features.npz exists
-        assert resources["mem_mb"].isdigit() or (name == "decode"
+        # decode's (and the closed loop's) memory follows the size of features.npz, known
+        # only once it exists
+        assert resources["mem_mb"].isdigit() or (name in ("decode", "closed_loop")
                                                  and resources["mem_mb"] == "<TBD>"), name
         assert ("gpu" in resources) == (name == "decode"), (name, resources)
     runtime = {name: int(r["runtime"]) for name, r in jobs if name != "all"}

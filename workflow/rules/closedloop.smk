@@ -50,6 +50,8 @@ rule execute_motions:
     threads: 1
     resources:
         mem_mb=2000,
+        # measured: 96 rollouts + 48 kinematic verdicts in 34 s on a loaded core
+        runtime=_minutes(5, 0.05 * CLOSEDLOOP["rollouts_per_clip"], len(GENERATED_CLIPS)),
     conda:
         "../../envs/control.yaml"
     shell:
@@ -80,6 +82,7 @@ rule closed_loop:
     threads: 1
     resources:
         mem_mb=decode_mem_mb,
+        runtime=15,
     conda:
         "../../envs/eeg.yaml"
     shell:
@@ -93,9 +96,9 @@ rule closed_loop_summary:
     input:
         [PATHS.closed_loop(s, v, st) for s in SUBJECTS for v in ("6", "24") for st in CL_STRATEGIES],
     output:
-        table=PATHS.closed_loop_summary,
+        table=report(PATHS.closed_loop_summary, category="Closed loop"),
         markdown=PATHS.closed_loop_summary.with_suffix(".md"),
-        curve=PATHS.closed_loop_curve,
+        curve=report(PATHS.closed_loop_curve, category="Closed loop"),
     params:
         cfg=stage_config("closedloop"),
     log:
@@ -105,6 +108,7 @@ rule closed_loop_summary:
     threads: 1
     resources:
         mem_mb=500,
+        runtime=10,
     conda:
         "../../envs/report.yaml"
     shell:
@@ -128,6 +132,7 @@ rule closed_loop_report:
     threads: 1
     resources:
         mem_mb=1000,
+        runtime=15,
     conda:
         "../../envs/control.yaml"
     shell:

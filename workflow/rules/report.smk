@@ -33,7 +33,7 @@ rule summary_report:
         generation=PATHS.generation_eval,
         control=[CONTROL_DIR / p / "eval.tsv" for p in POLICIES],
     output:
-        PATHS.summary_report,
+        report(PATHS.summary_report, category="Subject reports", labels={"subject": "all"}),
     params:
         cfg=stage_config(),
         subjects=SUBJECTS,
@@ -44,6 +44,7 @@ rule summary_report:
     threads: 1
     resources:
         mem_mb=1000,
+        runtime=15,
     conda:
         "../../envs/report.yaml"
     shell:
