@@ -276,7 +276,7 @@ SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "contro
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
                    "mean_decode_s", "mean_generation_s", "mean_execution_s", "fail_decoding",
                    "fail_fell", "fail_wrong_motion", "fail_no_motion",
-                   "exec_success_given_decoded")
+                   "exec_success_given_decoded", "wrong_decode_share_of_successes")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
 
 
@@ -322,11 +322,14 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
                "robot": mean["controller"], "strategy": mean["strategy"]}
         row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
         row |= {"mean": _pct(mean["success_rate"]),
-                "attempt top-1": _pct(mean["attempt_top1"]),
+                "decoder top-1": _pct(mean["first_attempt_top1"]),
+                "all-attempt top-1": _pct(mean["attempt_top1"]),
                 "attempts": f"{mean['mean_attempts']:.1f}",
                 "attempt (s)": f"{mean['mean_attempt_s']:.1f}",
                 "fell / wrong motion": f"{_pct(mean['fail_fell'])} / "
                                        f"{_pct(mean['fail_wrong_motion'])}",
+                "accepted after a wrong decode": _pct(
+                    mean["wrong_decode_share_of_successes"]),
                 "paper": _pct(PAPER_SUCCESS[mean["vocab"]]) if mean["vocab"] in PAPER_SUCCESS
                 else ""}
         out.append(row)
@@ -339,9 +342,12 @@ def _pct(value: float) -> str:
 
 def summary_markdown(rows: Sequence[Mapping[str, Any]], budget_s: float) -> str:
     table = paper_table(rows)
-    lines = [f"Success within {budget_s:g} s per subject and mean, with the mean per-attempt "
-             "top-1, attempts per episode, attempt time and the failed attempts' robot causes "
-             "(shares of all attempts). Paper: 52.34 % (6 words), 38.22 % (24 words).", ""]
+    lines = [f"Success within {budget_s:g} s per subject and mean. Decoder top-1: first "
+             "attempts (the decoder's held-out accuracy); all-attempt top-1: every attempt's "
+             "keyword, after the strategy; fell / wrong motion: failed attempts by robot cause, "
+             "as shares of all attempts; accepted after a wrong decode: share of successes "
+             "whose accepted clip was another keyword's. Paper: 52.34 % (6 words), 38.22 % "
+             "(24 words).", ""]
     if table:
         lines.append("| " + " | ".join(table[0]) + " |")
         lines.append("|" + "---|" * len(table[0]))

@@ -62,4 +62,8 @@ def summarize(episodes: Sequence[EpisodeResult]) -> dict[str, float]:
                                          if decoded else np.nan)
     out["success_by_wrong_decode"] = float(sum(a.outcome == "success" and not a.decoded_correct
                                                for a in attempts))
+    # Accepted although the keyword acted on was not the intent: the judge saw the intended
+    # motion in another keyword's clip (or two words share a motion).
+    out["wrong_decode_share_of_successes"] = (
+        out["success_by_wrong_decode"] / len(successes) if successes else np.nan)
     return out
