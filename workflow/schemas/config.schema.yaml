@@ -590,6 +590,7 @@ properties:
           ema_decay: {description: EMA decay of the codebook updates., type: number, exclusiveMinimum: 0, exclusiveMaximum: 1, default: 0.99}
           root_weight: {description: Loss weight of the 4 root channels (yaw rate, planar velocity, height) relative to the others; their errors integrate into drift., type: number, minimum: 0, maximum: 100, default: 1.0}
           rotation_weight: {description: Loss weight of the 6-D rotation channels (the inverse to joints does not use them)., type: number, minimum: 0, maximum: 100, default: 1.0}
+          position_weight: {description: Weight of the joint-position loss (L1 in metres of the joints rebuilt from each window's features, root integrated; 0 = off)., type: number, minimum: 0, maximum: 1000, default: 0.0}
       lm:
         description: The decoder-only transformer over text + motion tokens (e2h.motion.lm).
         type: object

@@ -60,7 +60,8 @@ DEFAULTS: dict[str, dict[str, Any]] = {   # the schema's defaults (workflow/sche
     "features": {"train_variations_per_keyword": 12, "library_train_fraction": 0.0},
     "tokenizer": {"width": 64, "code_dim": 64, "n_codes": 128, "depth": 2, "steps": 800,
                   "batch_size": 32, "window": 64, "lr": 2e-3, "beta": 0.02, "vel_weight": 0.5,
-                  "ema_decay": 0.99, "root_weight": 1.0, "rotation_weight": 1.0},
+                  "ema_decay": 0.99, "root_weight": 1.0, "rotation_weight": 1.0,
+                  "position_weight": 0.0},
     "lm": {"d_model": 128, "n_heads": 4, "n_layers": 3, "ffn_dim": 256, "max_len": 96,
            "dropout": 0.1, "steps": 800, "batch_size": 32, "lr": 1e-3},
     "judge": {"width": 96, "embed_dim": 32, "n_layers": 3, "steps": 600, "batch_size": 32,
@@ -170,7 +171,8 @@ def tokenizer_sizes(config: Mapping[str, Any], n_features: int) -> tuple[Tokeniz
     training = TokenizerTraining(steps=int(s["steps"]), batch_size=int(s["batch_size"]),
                                  window=int(s["window"]), lr=float(s["lr"]),
                                  beta=float(s["beta"]), vel_weight=float(s["vel_weight"]),
-                                 ema_decay=float(s["ema_decay"]))
+                                 ema_decay=float(s["ema_decay"]),
+                                 position_weight=float(s["position_weight"]))
     return sizes, training
 
 

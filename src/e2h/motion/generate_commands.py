@@ -176,7 +176,7 @@ def run_train_tokenizer(args: argparse.Namespace) -> int:
     options = settings(args.config, "tokenizer")
     weights = feature_weights(float(options["root_weight"]), float(options["rotation_weight"]))
     model, history = train_tokenizer(norm, sizes, training, int(args.config["seed"]),
-                                     _progress("tokenizer"), weights)
+                                     _progress("tokenizer"), weights, normalizer)
     seconds = time.perf_counter() - start
     _save(args.out, tokenizer_state(model, training) | {"normalizer": normalizer.state()})
     errors = [reconstruct(model, normalizer, j) for j, _, _ in clips[:: max(1, len(clips) // 48)]]

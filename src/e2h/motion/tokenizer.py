@@ -6,7 +6,12 @@ of a codebook updated by exponential moving averages (EMA, so no codebook loss t
 codes unused for a while are reset to random encoder outputs (dead-code reset), and a mirrored
 decoder (nearest-neighbour up-sampling + convolutions) rebuilds the features. Loss:
 ``smooth_l1(x̂, x) + beta · |z - sg(q)|² + vel_weight · smooth_l1(Δx̂, Δx)`` (reconstruction,
-commitment, velocity: Δ is the frame-to-frame difference).
+commitment, velocity: Δ is the frame-to-frame difference), plus, with ``position_weight`` > 0,
+``position_weight · |J(x̂) - J(x)|₁``: the joints (metres) that :func:`recover_joints` rebuilds
+from the de-normalised features of each training window, root trajectory integrated from the
+window's first frame. Feature-space losses treat a small error of the root velocity like any
+other dimension, but it integrates into drift of the whole body; the joint loss sees that drift
+(and weighs every joint position by what the inverse actually uses).
 
 Shapes: features (B, T, F) with T a multiple of 4 (:data:`DOWNSAMPLE`); latents and codes have
 T / 4 frames (one token per 4 frames = 133 ms at 30 fps).
@@ -23,6 +28,8 @@ import numpy as np
 import torch
 from torch import nn
 from torch.nn import functional as F
+
+from e2h.motion.features import Normalizer
 
 DOWNSAMPLE = 4
 
@@ -51,6 +58,7 @@ class TokenizerTraining:
     vel_weight: float = 0.5
     ema_decay: float = 0.99
     dead_code_threshold: float = 1.0   # EMA usage below this → reset
+    position_weight: float = 0.0       # weight of the joint-position loss (per metre, L1)
 
 
 class ResBlock(nn.Module):
@@ -202,19 +210,56 @@ class MotionTokenizer(nn.Module):
         return self.decoder(quant).transpose(1, 2)
 
 
+def recover_joints(features: torch.Tensor, fps: float = 30.0) -> torch.Tensor:
+    """Differentiable :func:`e2h.motion.features.features_to_joints` of a batch.
+
+    Args:
+        features: (B, T, F) de-normalised features (F = :data:`e2h.motion.features.N_FEATURES`).
+        fps: frame rate (the root channels are per second).
+
+    Returns:
+        Joints (B, T, 24, 3) m, z up; heading 0 and the root at the origin in frame 0.
+    """
+    from e2h.motion.features import N_JOINTS, RIC, ROOT_VEL
+
+    b, t, _ = features.shape
+    omega = features[..., 0] / fps
+    theta = torch.cat([torch.zeros_like(omega[:, :1]), torch.cumsum(omega[:, :-1], 1)], 1)
+    c, s = torch.cos(theta), torch.sin(theta)
+    vel = features[..., ROOT_VEL] / fps
+    step = torch.stack([c * vel[..., 0] - s * vel[..., 1], s * vel[..., 0] + c * vel[..., 1]], -1)
+    root_xy = torch.cat([torch.zeros_like(step[:, :1]), torch.cumsum(step[:, :-1], 1)], 1)
+    ric = features[..., RIC].reshape(b, t, N_JOINTS - 1, 3)
+    x = c[..., None] * ric[..., 0] - s[..., None] * ric[..., 1] + root_xy[..., None, 0]
+    y = s[..., None] * ric[..., 0] + c[..., None] * ric[..., 1] + root_xy[..., None, 1]
+    rest = torch.stack([x, y, ric[..., 2]], -1)
+    root = torch.cat([root_xy, features[..., 3:4]], -1)[:, :, None]
+    return torch.cat([root, rest], 2)
+
+
 def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_weight: float,
-                   weights: torch.Tensor | None = None) -> tuple[torch.Tensor, dict[str, float]]:
+                   weights: torch.Tensor | None = None, position_weight: float = 0.0,
+                   mean: torch.Tensor | None = None, std: torch.Tensor | None = None
+                   ) -> tuple[torch.Tensor, dict[str, float]]:
     """The training loss of a batch (B, T, F) and its parts; ``weights`` (F,) scale the
-    reconstruction and velocity terms per feature (mean weight 1 keeps the scale)."""
+    reconstruction and velocity terms per feature (mean weight 1 keeps the scale);
+    ``position_weight`` > 0 adds the joint-position loss (needs the normaliser's ``mean`` and
+    ``std`` (F,) to de-normalise)."""
     recon, _, commit, perplexity = model(x)
     w = torch.ones(x.shape[-1]) if weights is None else weights
     rec = (F.smooth_l1_loss(recon, x, reduction="none") * w).mean()
     vel = (F.smooth_l1_loss(recon[:, 1:] - recon[:, :-1], x[:, 1:] - x[:, :-1],
                             reduction="none") * w).mean()
     loss = rec + beta * commit + vel_weight * vel
+    pos = torch.zeros(())
+    if position_weight > 0:
+        if mean is None or std is None:
+            raise ValueError("the position loss needs the normaliser's mean and std")
+        pos = (recover_joints(recon * std + mean) - recover_joints(x * std + mean)).abs().mean()
+        loss = loss + position_weight * pos
     return loss, {"loss": float(loss.detach()), "recon": float(rec.detach()),
-                  "commit": float(commit.detach()),
-                  "vel": float(vel.detach()), "perplexity": float(perplexity)}
+                  "commit": float(commit.detach()), "vel": float(vel.detach()),
+                  "position_m": float(pos.detach()), "perplexity": float(perplexity)}
 
 
 def _windows(features: Sequence[np.ndarray], window: int, batch: int,
@@ -231,10 +276,12 @@ def _windows(features: Sequence[np.ndarray], window: int, batch: int,
 def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
                     training: TokenizerTraining, seed: int,
                     progress: Callable[[int, dict[str, float]], None] | None = None,
-                    weights: np.ndarray | None = None
+                    weights: np.ndarray | None = None,
+                    normalizer: Normalizer | None = None
                     ) -> tuple[MotionTokenizer, dict[str, list[float]]]:
     """Train a tokenizer on normalised feature sequences (each (T_i, F)); ``weights`` (F,)
-    weight the features in the loss (normalised to mean 1).
+    weight the features in the loss (normalised to mean 1); ``normalizer`` (the one that
+    normalised the features) is needed when ``training.position_weight`` > 0.
 
     Returns the model (eval mode) and the loss history (one entry per 10 steps).
     """
@@ -252,17 +299,24 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
                                                  * 0.5 * (1 + math.cos(math.pi * s
                                                                        / training.steps)))
     history: dict[str, list[float]] = {k: [] for k in ("loss", "recon", "commit", "vel",
-                                                       "perplexity")}
+                                                       "position_m", "perplexity")}
     running: dict[str, float] = {}
     w = None
     if weights is not None:
         w = torch.as_tensor(np.asarray(weights, dtype=np.float32))
         w = w / w.mean()
+    mean = std = None
+    if training.position_weight > 0:
+        if normalizer is None:
+            raise ValueError("position_weight > 0 needs the normalizer")
+        mean = torch.as_tensor(normalizer.mean, dtype=torch.float32)
+        std = torch.as_tensor(normalizer.std, dtype=torch.float32)
     model.train()
     start = time.perf_counter()
     for step in range(training.steps):
         batch = torch.from_numpy(_windows(features, window, training.batch_size, rng))
-        loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight, w)
+        loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight, w,
+                                     training.position_weight, mean, std)
         optimiser.zero_grad()
         loss.backward()
         optimiser.step()
