@@ -13,6 +13,7 @@ from e2h.motion.features import (
     N_FEATURES,
     Normalizer,
     features_to_joints,
+    feature_heading,
     heading_angles,
     joints_to_amass,
     joints_to_clip,
@@ -89,7 +90,7 @@ def test_features_invert_exactly_and_export_to_amass():
     joints = _clip_joints("turning", style=1, mirror=True)
     feats = joints_to_features(joints)
     assert feats.shape == (len(joints) - 1, N_FEATURES)
-    back = features_to_joints(feats, heading0=heading_angles(joints[:1])[0],
+    back = features_to_joints(feats, heading0=feature_heading(joints)[0],
                               position0=joints[0, 0, :2])
     np.testing.assert_allclose(back, joints[:-1], atol=1e-9)
     poses, trans = joints_to_amass(joints)
@@ -284,3 +285,13 @@ def test_external_clips_plug_in_as_joints_npy(tmp_path):
     np.save(path, joints)
     with pytest.raises(E2HInputError, match=r"waving_ext\.npy: joints frame 4: non-finite"):
         load_external_clip(path, "waving", "waving_ext")
+
+
+def test_recover_joints_matches_the_numpy_inverse():
+    """The tokenizer's differentiable inverse (position loss) equals features_to_joints."""
+    from e2h.motion.tokenizer import recover_joints
+
+    joints = _clip_joints("turning", style=1, duration_s=1.0)
+    feats = joints_to_features(joints)
+    back = recover_joints(torch.from_numpy(feats)[None])[0].numpy()
+    np.testing.assert_allclose(back, features_to_joints(feats), atol=1e-9)
