@@ -36,7 +36,8 @@ def test_default_dag(tmp_path):
         "evaluate_policy": 1, "render_policy": 6}
     # motion generation: one training set, three models, one generation job, one evaluation
     for rule in ("motion_training_set", "train_motion_tokenizer", "train_motion_lm",
-                 "train_motion_judge", "generate_motion", "evaluate_motion_generation"):
+                 "train_motion_judge", "generate_motion", "evaluate_motion_generation",
+                 "motion_generation_report"):
         assert counts[rule] == 1, rule
 
 

@@ -174,6 +174,11 @@ class WorkflowPaths:
         """Real vs reconstruction vs generated table (.tsv; .md and .json beside it)."""
         return self.motion_dir / "generation_eval.tsv"
 
+    @property
+    def generation_report(self) -> Path:
+        """Report fragment of the generation stage (a strip per keyword + the eval table)."""
+        return self.motion_dir / "report_generation"
+
     def generation_targets(self, names: list[str]) -> list[Path]:
         """Final generation outputs: generated human and robot clips, the evaluation table."""
         return ([self.generated_clip(n) for n in names]

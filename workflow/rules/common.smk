@@ -146,6 +146,7 @@ def report_fragments(wildcards):
     if PATHS.is_synthetic:
         fragments.append(PATHS.preprocess_validation_report(wildcards.subject))
     fragments.append(PATHS.decoding_report(wildcards.subject))
+    fragments.append(PATHS.generation_report)
     return fragments
 
 

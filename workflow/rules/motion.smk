@@ -272,3 +272,26 @@ rule evaluate_motion_generation:
         " --library {input.library} --generated {input.generated}"
         " --robot-library {input.robot_library} --robot-generated {input.robot_generated}"
         " --out {output.table} --threads {threads} > {log} 2>&1"
+
+
+# The generation section of the per-subject report: a generated clip next to a library clip of
+# the same keyword (stick-figure strips), and the held-out evaluation table.
+rule motion_generation_report:
+    input:
+        generated=[PATHS.generated_clip(n) for n in GENERATED_CLIPS],
+        library=[PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
+        table=PATHS.generation_eval.with_suffix(".md"),
+    output:
+        directory(PATHS.generation_report),
+    log:
+        "logs/motion_generation_report.log",
+    benchmark:
+        "benchmarks/motion_generation_report.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h motion-generation-report --generated {input.generated} --library {input.library}"
+        " --table {input.table} --out {output} > {log} 2>&1"

@@ -618,6 +618,7 @@ properties:
           steps: {description: Training steps., type: integer, minimum: 1, maximum: 1000000, default: 600}
           batch_size: {description: Crops per step., type: integer, minimum: 1, maximum: 4096, default: 32}
           lr: {description: AdamW learning rate (cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 2.0e-3}
+          augment_copies: {description: 'Augmented copies of each training clip (travel speed x0.7-4, path curvature +-0.8 rad/s, torso shape; e2h.motion.judge.augment_points); 0 = off.', type: integer, minimum: 0, maximum: 50, default: 0}
       generate:
         description: Sampling of generated clips (results/motion/generated/{keyword}_{k}.npz).
         type: object

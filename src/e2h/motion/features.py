@@ -2,8 +2,8 @@
 
 One feature frame per pair of consecutive joint frames (T joint frames → T - 1 feature frames),
 world z up, 30 fps, in the *heading frame* of the body (x forward, y left, z up, turned about z
-so that the body faces +x; the heading comes from the hip and shoulder lines, as HumanML3D's, smoothed
-in time by :func:`feature_heading` so that it does not swing with every step):
+so that the body faces +x; the heading comes from the hip and shoulder lines, as HumanML3D's,
+smoothed in time by :func:`feature_heading` so that it does not swing with every step):
 
 =============  =====  ==========================================================================
 slice          dims   meaning (units)

@@ -30,8 +30,8 @@ import torch
 from e2h.motion.features import (
     FPS,
     Normalizer,
-    features_to_joints,
     feature_heading,
+    features_to_joints,
     joints_to_clip,
     joints_to_features,
 )
@@ -65,7 +65,7 @@ DEFAULTS: dict[str, dict[str, Any]] = {   # the schema's defaults (workflow/sche
     "lm": {"d_model": 128, "n_heads": 4, "n_layers": 3, "ffn_dim": 256, "max_len": 96,
            "dropout": 0.1, "steps": 800, "batch_size": 32, "lr": 1e-3},
     "judge": {"width": 96, "embed_dim": 32, "n_layers": 3, "steps": 600, "batch_size": 32,
-              "lr": 2e-3},
+              "lr": 2e-3, "augment_copies": 0},
     "generate": {"clips_per_keyword": 2, "temperature": 1.0, "top_k": 20, "min_tokens": 4,
                  "max_tokens": 60},
 }

@@ -82,6 +82,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="config sections (motion, robot) as JSON or @file.json; default: none")
     p.set_defaults(func=run_judge_motion)
 
+    p = subparsers.add_parser("motion-generation-report", help="report fragment: a generated "
+                              "clip next to a library clip per keyword, and the eval table")
+    p.add_argument("--generated", required=True, type=Path, nargs="+")
+    p.add_argument("--library", required=True, type=Path, nargs="+")
+    p.add_argument("--table", type=Path, help="generation_eval.md")
+    p.add_argument("--out", required=True, type=Path, help="fragment folder")
+    p.add_argument("--panels", type=int, default=6)
+    p.set_defaults(func=run_generation_report)
+
     p = subparsers.add_parser("import-generated-motion", help="a clip of an external "
                               "text-to-motion model (joints .npy, AMASS npz) → common clip")
     p.add_argument("--source", required=True, type=Path)
@@ -237,7 +246,7 @@ def judge_sizes(config: Mapping[str, Any], n_features: int, n_keywords: int):
     return (JudgeSizes(n_features=n_features, n_keywords=n_keywords, width=int(s["width"]),
                        embed_dim=int(s["embed_dim"]), n_layers=int(s["n_layers"])),
             JudgeTraining(steps=int(s["steps"]), batch_size=int(s["batch_size"]),
-                          lr=float(s["lr"])))
+                          lr=float(s["lr"]), augment_copies=int(s["augment_copies"])))
 
 
 def judge_names(config: Mapping[str, Any]) -> tuple[str, ...]:
@@ -348,6 +357,21 @@ def _rename(err: Exception, path: Path):
     if isinstance(err, UnknownTextError):
         raise UnknownTextError(path, err.field, err.problem) from None
     raise err
+
+
+def run_generation_report(args: argparse.Namespace) -> int:
+    from e2h.motion.figures import generation_fragment
+    from e2h.motion.io import load_clip
+
+    generated: dict[str, list[Path]] = {}
+    for path in sorted(args.generated):
+        generated.setdefault(load_clip(path).keyword, []).append(path)
+    library: dict[str, Path] = {}
+    for path in sorted(args.library):
+        library.setdefault(load_clip(path).keyword, path)
+    generation_fragment(generated, library, args.table, args.out, n_panels=args.panels)
+    log.info("generation report: %d keywords -> %s", len(generated), args.out)
+    return 0
 
 
 def run_import_generated(args: argparse.Namespace) -> int:

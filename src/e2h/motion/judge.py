@@ -10,7 +10,8 @@ heading frame (from the shoulder line), and the pose is read as limb *directions
 retargeting preserves (it changes segment lengths, not directions).
 
 It is trained on library clips only (never on generated ones), with random crops and speed
-changes, and provides:
+changes, and, with ``augment_copies`` > 0, on changed copies of them (:func:`augment_points`:
+travel speed, path curvature, torso shape), and provides:
 
 * :meth:`MotionJudge.embed`: an embedding (B, E) for FID, diversity and multimodality;
 * keyword probabilities (B, n_keywords);
@@ -239,6 +240,11 @@ class JudgeTraining:
     max_crop: int = 96
     speed_range: tuple[float, float] = (0.75, 1.33)
     noise: float = 0.02       # Gaussian noise on the normalised features
+    augment_copies: int = 0   # augmented copies per training clip (see augment_points)
+    travel_scale: tuple[float, float] = (0.7, 4.0)
+    yaw_rate_max: float = 0.8            # rad/s
+    shoulder_width_scale: tuple[float, float] = (0.9, 1.6)
+    torso_height_scale: tuple[float, float] = (0.85, 1.15)
 
 
 class MotionJudge(nn.Module):
@@ -307,6 +313,55 @@ class Judge:
         return cls(model, tuple(state["names"]), tuple(state["keywords"]))
 
 
+def augment_points(points: np.ndarray, names: Sequence[str], rng: np.random.Generator,
+                   training: JudgeTraining) -> np.ndarray:
+    """A randomly changed copy of keypoints (T, J, 3) m z-up, for training the judge on
+    motion it will meet elsewhere (real mocap, other bodies), not only on the synthetic
+    library's exact forms:
+
+    * travel: the pelvis's planar displacement from frame 0 scaled by a log-uniform factor in
+      ``travel_scale`` (the same steps covering more or less ground: real walking and running
+      travel several times faster than the synthetic gaits);
+    * path curvature: the body turned about the vertical at a constant rate, uniform in
+      ±``yaw_rate_max`` rad/s, its travel turning with it (walking along a curve is still
+      walking);
+    * torso shape: the shoulders' offsets from their midpoint (and the arms with them) scaled
+      by a factor in ``shoulder_width_scale``, the midpoint's height above the pelvis by one in
+      ``torso_height_scale`` (mocap skeletons place shoulder joints differently from SMPL).
+
+    Leg segment directions, and so everything the judge reads from the legs, are unchanged.
+    """
+    idx = {n: i for i, n in enumerate(names)}
+    p = np.array(points, dtype=np.float64)
+    n = len(p)
+    # torso shape
+    ls, rs = idx["left_shoulder"], idx["right_shoulder"]
+    arms = {"left": [ls] + [idx[j] for j in ("left_elbow", "left_wrist") if j in idx],
+            "right": [rs] + [idx[j] for j in ("right_elbow", "right_wrist") if j in idx]}
+    mid = 0.5 * (p[:, ls] + p[:, rs])
+    width = float(rng.uniform(*training.shoulder_width_scale))
+    height = float(rng.uniform(*training.torso_height_scale))
+    pelvis = p[:, idx["pelvis"]]
+    new_mid = pelvis + (mid - pelvis) * np.array([1.0, 1.0, height])
+    for side, chain in arms.items():
+        shoulder = p[:, chain[0]]
+        moved = new_mid + width * (shoulder - mid)
+        p[:, chain] += (moved - shoulder)[:, None]
+    # travel and curvature
+    root = p[:, idx["pelvis"], :2].copy()
+    scale = float(np.exp(rng.uniform(*np.log(training.travel_scale))))
+    steps = np.diff(root, axis=0) * scale
+    yaw = float(rng.uniform(-1, 1)) * training.yaw_rate_max * np.arange(n) / FPS
+    c, s = np.cos(yaw), np.sin(yaw)
+    steps = np.stack([c[:-1] * steps[:, 0] - s[:-1] * steps[:, 1],
+                      s[:-1] * steps[:, 0] + c[:-1] * steps[:, 1]], axis=1)
+    new_root = root[0] + np.concatenate([np.zeros((1, 2)), np.cumsum(steps, axis=0)])
+    rel = p[..., :2] - root[:, None]
+    p[..., 0] = new_root[:, None, 0] + c[:, None] * rel[..., 0] - s[:, None] * rel[..., 1]
+    p[..., 1] = new_root[:, None, 1] + s[:, None] * rel[..., 0] + c[:, None] * rel[..., 1]
+    return p
+
+
 def _speed_change(feats: np.ndarray, factor: float) -> np.ndarray:
     """Resample a feature sequence (T, F) in time by ``factor`` (>1 faster); velocity channels
     are not rescaled (the crop is re-timed, a cheap speed augmentation)."""
@@ -327,6 +382,10 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
     keyword_index = {k: i for i, k in enumerate(keywords)}
+    n_clips = len(clips)
+    if training.augment_copies > 0:
+        clips = list(clips) + [(augment_points(p, names, rng, training), k)
+                               for _ in range(training.augment_copies) for p, k in clips[:n_clips]]
     feats = [judge_features(p, names) for p, _ in clips]
     labels = np.array([keyword_index[k] for _, k in clips])
     stacked = np.concatenate(feats)
@@ -373,8 +432,10 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
                                     "accuracy": history["accuracy"][-1],
                                     "elapsed_s": time.perf_counter() - start})
     model.eval()
-    with torch.no_grad():
-        emb = np.stack([model.embed(torch.from_numpy(f)[None])[0].numpy() for f in norm])
+    with torch.no_grad():   # prototypes from the clips as they are (not the augmented copies)
+        emb = np.stack([model.embed(torch.from_numpy(f)[None])[0].numpy()
+                        for f in norm[:n_clips]])
+    labels = labels[:n_clips]
     protos = np.stack([emb[labels == i].mean(0) if (labels == i).any()
                        else np.zeros(sizes.embed_dim) for i in range(len(keywords))])
     model.prototypes.copy_(torch.from_numpy(protos.astype(np.float32)))
