@@ -24,9 +24,13 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--preset", default="default")
+    parser.add_argument("--config-json", default="{}",
+                        help="overrides on top of the preset (JSON), e.g. a motion section")
     parser.add_argument("--workdir", type=Path, required=True)
     parser.add_argument("--skip-library", action="store_true", help="reuse library/robot clips")
     parser.add_argument("--evaluate-only", action="store_true", help="reuse models and clips")
+    parser.add_argument("--library-only", action="store_true",
+                        help="stop after the library (and its robot clips)")
     parser.add_argument("--reuse-synth", action="store_true", help="synthetic library exists")
     parser.add_argument("--no-robot-library", action="store_true",
                         help="do not retarget the library (no 'robot library' row)")
@@ -41,7 +45,10 @@ def main() -> None:
     from e2h.motion.sources import motion_clips
     from e2h.workflow_paths import WorkflowPaths
 
-    config = load_config(overrides={"preset": args.preset})
+    from e2h.config import deep_merge
+
+    config = load_config(overrides=deep_merge({"preset": args.preset},
+                                              json.loads(args.config_json)))
     paths = WorkflowPaths.from_config(config)
     clips = motion_clips(config, paths.synth_motion_dir)
     names = generated_names(config)
@@ -87,6 +94,9 @@ def main() -> None:
                                           + time.perf_counter() - start)
             cpu["import+retarget"] = (cpu.get("import+retarget", 0.0) + time.process_time()
                                       - start_cpu)
+    if args.library_only:
+        print({k: round(v, 1) for k, v in timings.items()})
+        return
     model = {n: str(paths.motion_model(n)) for n in ("tokenizer", "lm", "judge")}
     summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
     train = str(paths.motion_training_set)
@@ -113,6 +123,16 @@ def main() -> None:
         "--robot-generated", *[str(paths.robot_generated_clip(n)) for n in names],
         "--out", str(paths.generation_eval)])
     print(paths.generation_eval.with_suffix(".md").read_text())
+    extra = json.loads(paths.generation_eval.with_suffix(".json").read_text())
+    per_keyword = extra["judge_per_keyword"]
+    sets = list(per_keyword)
+    print("judge top-1 per keyword\t" + "\t".join(sets))
+    for keyword in sorted({k for v in per_keyword.values() for k in v}):
+        print(keyword + "\t" + "\t".join(f"{per_keyword[s].get(keyword, float('nan')):.2f}"
+                                         for s in sets))
+    for name in ("retarget_library", "retarget_generated"):
+        if name in extra:
+            print(name, {k: round(v, 3) for k, v in extra[name].items()})
     print("seconds per step (one process, one torch thread): wall / CPU")
     for name, seconds in timings.items():
         print(f"  {name}: {seconds:.1f} / {cpu[name]:.1f}")

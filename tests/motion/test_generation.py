@@ -327,3 +327,26 @@ def test_generation_report_fragment_draws_a_strip_per_keyword(tmp_path):
     with pytest.raises(ValueError, match="generated: joints contain NaN"):
         generation_strip([("generated", bad)], tmp_path / "bad.png")
     assert not (tmp_path / "bad.png").exists()
+
+
+def test_judge_augmentation_keeps_the_legs_and_changes_travel():
+    from e2h.motion.judge import augment_points
+
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    idx = {n: i for i, n in enumerate(names)}
+    points = _clip_joints("walking", duration_s=1.0)[:, [JOINT_INDEX[n] for n in names]]
+    straight = JudgeTraining(travel_scale=(2.0, 2.0), yaw_rate_max=0.0, arm_rotation_deg=0.0,
+                             shoulder_width_scale=(1.0, 1.0), torso_height_scale=(1.0, 1.0))
+    out = augment_points(points, names, np.random.default_rng(0), straight)
+    travel = np.linalg.norm(points[-1, 0, :2] - points[0, 0, :2])
+    assert np.linalg.norm(out[-1, 0, :2] - out[0, 0, :2]) == pytest.approx(2 * travel)
+    np.testing.assert_allclose(out - out[:, :1], points - points[:, :1], atol=1e-12)
+    turned = augment_points(points, names, np.random.default_rng(0), JudgeTraining())
+    knee = idx["left_knee"]
+    for a, b in ((points, turned),):
+        thigh_a = a[:, knee] - a[:, 0]
+        thigh_b = b[:, knee] - b[:, 0]
+        np.testing.assert_allclose(np.linalg.norm(thigh_a, axis=1),
+                                   np.linalg.norm(thigh_b, axis=1), atol=1e-9)
+        np.testing.assert_allclose(thigh_a[:, 2], thigh_b[:, 2], atol=1e-9)
+    assert np.isfinite(turned).all() and not np.allclose(turned, points)

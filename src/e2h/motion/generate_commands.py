@@ -477,19 +477,21 @@ def run_evaluate(args: argparse.Namespace) -> int:
         rows[name] = _set_metrics(judge, emb, probs, labels, real_emb, seed)
         extra["judge_per_keyword"][name.replace(" ", "_")] = _per_keyword(labels, probs,
                                                                           judge.keywords)
-    if args.robot_generated:
-        per_clip = [clip_metrics(load_robot_clip(p), robot) for p in args.robot_generated]
-        extra["retarget_generated"] = {k: float(np.mean([m[k] for m in per_clip]))
-                                       for k in per_clip[0]}
-        extra["retarget_generated"]["joint_limit_violations"] = float(
+    for name, paths in (("retarget_generated", args.robot_generated),
+                        ("retarget_library", args.robot_library)):
+        if not paths:
+            continue
+        per_clip = [clip_metrics(load_robot_clip(p), robot) for p in paths]
+        extra[name] = {k: float(np.mean([m[k] for m in per_clip])) for k in per_clip[0]}
+        extra[name]["joint_limit_violations"] = float(
             sum(m["joint_limit_violations"] for m in per_clip))
     _write_table(args.out, rows)
     write_json(args.out.with_suffix(".json"), {"rows": rows, **extra,
                                                "n_training_clips": len(train)})
     log.info("generation evaluation:\n%s", _markdown(rows))
     flat = {f"{_slug(s)}_{k}": v for s, r in rows.items() for k, v in r.items()}
-    flat |= {f"retarget_generated_{k}": v
-             for k, v in (extra.get("retarget_generated") or {}).items()}
+    for name in ("retarget_generated", "retarget_library"):
+        flat |= {f"{name}_{k}": v for k, v in (extra.get(name) or {}).items()}
     log_run(args.config, RunKey(stage="evaluate_motion_generation"), metrics=flat,
             artifacts=[args.out, args.out.with_suffix(".md"), args.out.with_suffix(".json")])
     return 0

@@ -245,6 +245,7 @@ class JudgeTraining:
     yaw_rate_max: float = 0.8            # rad/s
     shoulder_width_scale: tuple[float, float] = (0.9, 1.6)
     torso_height_scale: tuple[float, float] = (0.85, 1.15)
+    arm_rotation_deg: float = 30.0
 
 
 class MotionJudge(nn.Module):
@@ -329,8 +330,13 @@ def augment_points(points: np.ndarray, names: Sequence[str], rng: np.random.Gene
       by a factor in ``shoulder_width_scale``, the midpoint's height above the pelvis by one in
       ``torso_height_scale`` (mocap skeletons place shoulder joints differently from SMPL).
 
+    * arm posture: each arm (elbow, wrist) turned about its shoulder by a fixed rotation of up
+      to ``arm_rotation_deg`` about a random axis (a wave or a guard held higher or lower).
+
     Leg segment directions, and so everything the judge reads from the legs, are unchanged.
     """
+    from scipy.spatial.transform import Rotation
+
     idx = {n: i for i, n in enumerate(names)}
     p = np.array(points, dtype=np.float64)
     n = len(p)
@@ -347,6 +353,11 @@ def augment_points(points: np.ndarray, names: Sequence[str], rng: np.random.Gene
         shoulder = p[:, chain[0]]
         moved = new_mid + width * (shoulder - mid)
         p[:, chain] += (moved - shoulder)[:, None]
+        axis = rng.normal(size=3)
+        angle = np.radians(float(rng.uniform(0.0, training.arm_rotation_deg)))
+        turn = Rotation.from_rotvec(axis / np.linalg.norm(axis) * angle).as_matrix()
+        rest = p[:, chain[1:]] - p[:, chain[:1]]
+        p[:, chain[1:]] = p[:, chain[:1]] + rest @ turn.T
     # travel and curvature
     root = p[:, idx["pelvis"], :2].copy()
     scale = float(np.exp(rng.uniform(*np.log(training.travel_scale))))
