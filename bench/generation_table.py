@@ -40,12 +40,10 @@ def main() -> None:
     os.environ.pop("MLFLOW_TRACKING_URI", None)
 
     from e2h.cli import main as e2h
-    from e2h.config import load_config
+    from e2h.config import deep_merge, load_config
     from e2h.motion.generate import generated_names
     from e2h.motion.sources import motion_clips
     from e2h.workflow_paths import WorkflowPaths
-
-    from e2h.config import deep_merge
 
     config = load_config(overrides=deep_merge({"preset": args.preset},
                                               json.loads(args.config_json)))

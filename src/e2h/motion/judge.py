@@ -349,7 +349,7 @@ def augment_points(points: np.ndarray, names: Sequence[str], rng: np.random.Gene
     height = float(rng.uniform(*training.torso_height_scale))
     pelvis = p[:, idx["pelvis"]]
     new_mid = pelvis + (mid - pelvis) * np.array([1.0, 1.0, height])
-    for side, chain in arms.items():
+    for chain in arms.values():
         shoulder = p[:, chain[0]]
         moved = new_mid + width * (shoulder - mid)
         p[:, chain] += (moved - shoulder)[:, None]
