@@ -1,0 +1,130 @@
+"""Where the tokenizer's reconstruction error comes from, on the held-out library clips.
+
+Run by hand (one torch thread; a few CPU minutes at the default preset's sizes):
+    ./e2h-env python bench/generation_tokenizer_diagnosis.py ['{"motion": {...}}'] [--save F]
+
+Trains the tokenizer of the default preset (plus the JSON overrides) on the synthetic training
+clips (``synthetic_training_clips``, what ``motion-training-set`` writes when the library
+trains nothing), then, on the 48 clips of the default preset's synthetic library (2 per
+keyword, never trained on), prints the MPJPE (cm) of the VQ round trip: global (root
+integrated from the decoded root channels, as ``evaluate-motion-generation``), root-relative,
+with the reference's four root channels put back (what is left without root drift), and
+without quantisation (encoder → decoder); the codes used and the training perplexity; the
+worst keywords; and the error by third of the clip (drift grows with time).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import time
+
+os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+import numpy as np  # noqa: E402
+import torch  # noqa: E402
+
+from e2h.config import deep_merge, load_config  # noqa: E402
+from e2h.motion.features import (  # noqa: E402
+    ROOT_H,
+    Normalizer,
+    feature_heading,
+    feature_weights,
+    features_to_joints,
+    joints_to_features,
+    mpjpe,
+)
+from e2h.motion.generate import (  # noqa: E402
+    generation_keywords,
+    reconstruct,
+    settings,
+    synthetic_training_clips,
+    tokenizer_sizes,
+)
+from e2h.motion.skeleton import forward_kinematics  # noqa: E402
+from e2h.motion.tokenizer import tokenizer_state, train_tokenizer  # noqa: E402
+from e2h.synth.motion import make_clip, variations  # noqa: E402
+
+
+def held_out_library(config: dict) -> list[tuple[np.ndarray, str]]:
+    """The default preset's synthetic library clips as joints (float32-rounded, as stored)."""
+    synth = config["motion"]["synth"]
+    vocab = list(config["vocabulary"]["words"])
+    out = []
+    for word in generation_keywords(config):
+        for v in variations(int(config["seed"]), vocab.index(word),
+                            int(synth["variations_per_keyword"]), float(synth["duration_s"])):
+            poses, trans = make_clip(word, v)
+            joints = forward_kinematics(poses, trans).astype(np.float32).astype(np.float64)
+            out.append((joints, word))
+    return out
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("overrides", nargs="?", default="{}", help="config overrides (JSON)")
+    parser.add_argument("--save", help="save the tokenizer (+ normaliser) here")
+    args = parser.parse_args()
+    torch.set_num_threads(1)
+    config = load_config(overrides=deep_merge({"preset": "default"}, json.loads(args.overrides)))
+    train = synthetic_training_clips(config, generation_keywords(config))
+    held = held_out_library(config)
+    feats = [joints_to_features(c.joints) for c in train]
+    norm = Normalizer.fit(feats)
+    normalised = [norm.normalize(f).astype(np.float32) for f in feats]
+    sizes, training = tokenizer_sizes(config, normalised[0].shape[1])
+    options = settings(config, "tokenizer")
+    print(sizes, training, {k: options[k] for k in ("root_weight", "rotation_weight")})
+    start, start_cpu = time.perf_counter(), time.process_time()
+    model, history = train_tokenizer(
+        normalised, sizes, training, int(config["seed"]), None,
+        feature_weights(float(options["root_weight"]), float(options["rotation_weight"])), norm)
+    print(f"train {time.perf_counter() - start:.0f} s wall, {time.process_time() - start_cpu:.0f}"
+          f" s CPU; final", {k: round(v[-1], 4) for k, v in history.items()})
+    if args.save:
+        torch.save(tokenizer_state(model, training) | {"normalizer": norm.state()}, args.save)
+    errors: dict[str, list[float]] = {k: [] for k in ("global", "root_rel", "true_root", "no_vq")}
+    per_keyword: dict[str, list[float]] = {}
+    thirds, root_thirds = np.zeros(3), np.zeros(3)
+    used: set[int] = set()
+    for joints, keyword in held:
+        ref, rec = reconstruct(model, norm, joints)
+        errors["global"].append(mpjpe(ref, rec))
+        errors["root_rel"].append(mpjpe(ref, rec, root_relative=True))
+        per_keyword.setdefault(keyword, []).append(100 * errors["global"][-1])
+        frame_err = np.linalg.norm(ref - rec, axis=-1).mean(1)
+        root_err = np.linalg.norm(ref[:, 0, :2] - rec[:, 0, :2], axis=-1)
+        for b, part in enumerate(np.array_split(np.arange(len(frame_err)), 3)):
+            thirds[b] += frame_err[part].mean() / len(held)
+            root_thirds[b] += root_err[part].mean() / len(held)
+        f = joints_to_features(joints)
+        f = f[: (len(f) // 4) * 4]
+        x = torch.from_numpy(norm.normalize(f).astype(np.float32))[None]
+        codes = model.encode(x)
+        used |= set(codes[0].tolist())
+        dec = norm.denormalize(model.decode(codes)[0].numpy().astype(np.float64))
+        dec[:, :ROOT_H.stop] = f[:, :ROOT_H.stop]
+        theta0, pos0 = float(feature_heading(joints)[0]), joints[0, 0, :2]
+        ref_j = features_to_joints(f, heading0=theta0, position0=pos0)
+        errors["true_root"].append(mpjpe(ref_j, features_to_joints(dec, heading0=theta0,
+                                                                   position0=pos0)))
+        with torch.no_grad():
+            cont = model.decoder(model.encoder(x.transpose(1, 2))).transpose(1, 2)[0]
+        cont = norm.denormalize(cont.numpy().astype(np.float64))
+        errors["no_vq"].append(mpjpe(ref_j, features_to_joints(cont, heading0=theta0,
+                                                               position0=pos0)))
+    cm = {k: round(100 * float(np.mean(v)), 2) for k, v in errors.items()}
+    print(f"held-out MPJPE (cm), {len(held)} clips: global {cm['global']}, root-relative "
+          f"{cm['root_rel']}, with the true root channels {cm['true_root']}, without "
+          f"quantisation {cm['no_vq']}; codes used {len(used)}/{sizes.n_codes}; training "
+          f"perplexity {history['perplexity'][-1]:.1f}")
+    worst = sorted(((round(float(np.mean(v)), 1), k) for k, v in per_keyword.items()),
+                   reverse=True)[:6]
+    print("worst keywords (cm):", ", ".join(f"{k} {v}" for v, k in worst))
+    print("MPJPE by third of the clip (cm):", np.round(100 * thirds, 1).tolist(),
+          "root xy error:", np.round(100 * root_thirds, 1).tolist())
+
+
+if __name__ == "__main__":
+    main()
