@@ -29,9 +29,9 @@ from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.motion.features import (  # noqa: E402
     ROOT_H,
     Normalizer,
-    feature_heading,
     feature_weights,
     features_to_joints,
+    heading_angles,
     joints_to_features,
     mpjpe,
 )
@@ -105,7 +105,7 @@ def main() -> None:
         used |= set(codes[0].tolist())
         dec = norm.denormalize(model.decode(codes)[0].numpy().astype(np.float64))
         dec[:, :ROOT_H.stop] = f[:, :ROOT_H.stop]
-        theta0, pos0 = float(feature_heading(joints)[0]), joints[0, 0, :2]
+        theta0, pos0 = float(heading_angles(joints[:1])[0]), joints[0, 0, :2]
         ref_j = features_to_joints(f, heading0=theta0, position0=pos0)
         errors["true_root"].append(mpjpe(ref_j, features_to_joints(dec, heading0=theta0,
                                                                    position0=pos0)))

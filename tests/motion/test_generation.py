@@ -12,7 +12,6 @@ import torch
 from e2h.motion.features import (
     N_FEATURES,
     Normalizer,
-    feature_heading,
     features_to_joints,
     heading_angles,
     joints_to_amass,
@@ -90,7 +89,7 @@ def test_features_invert_exactly_and_export_to_amass():
     joints = _clip_joints("turning", style=1, mirror=True)
     feats = joints_to_features(joints)
     assert feats.shape == (len(joints) - 1, N_FEATURES)
-    back = features_to_joints(feats, heading0=feature_heading(joints)[0],
+    back = features_to_joints(feats, heading0=heading_angles(joints[:1])[0],
                               position0=joints[0, 0, :2])
     np.testing.assert_allclose(back, joints[:-1], atol=1e-9)
     poses, trans = joints_to_amass(joints)

@@ -2,8 +2,7 @@
 
 One feature frame per pair of consecutive joint frames (T joint frames → T - 1 feature frames),
 world z up, 30 fps, in the *heading frame* of the body (x forward, y left, z up, turned about z
-so that the body faces +x; the heading comes from the hip and shoulder lines, as HumanML3D's,
-smoothed in time by :func:`feature_heading` so that it does not swing with every step):
+so that the body faces +x; the heading comes from the hip and shoulder lines, as HumanML3D's):
 
 =============  =====  ==========================================================================
 slice          dims   meaning (units)
@@ -65,7 +64,6 @@ _FOOT_IDX = [JOINT_INDEX[n] for n in FOOT_JOINTS]
 _FOOT_HEIGHTS = np.array([ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M, ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M])
 CONTACT_SPEED_MPS = 0.5
 CONTACT_HEIGHT_M = 0.05
-HEADING_SMOOTHING_FRAMES = 8.0   # Gaussian sigma of the features' heading, frames (0.27 s)
 _CHILDREN: dict[int, list[int]] = {j: [c for c, p in enumerate(SMPL_PARENTS) if p == j]
                                    for j in range(N_JOINTS)}
 
@@ -83,30 +81,6 @@ def heading_angles(joints: np.ndarray) -> np.ndarray:
             + j[:, JOINT_INDEX["left_shoulder"]] - j[:, JOINT_INDEX["right_shoulder"]])
     # forward = left × z = (left_y, -left_x, 0)
     return np.arctan2(-left[:, 0], left[:, 1])
-
-
-def feature_heading(joints: np.ndarray, sigma_frames: float | None = None) -> np.ndarray:
-    """The heading (T,) rad of the features' frame: :func:`heading_angles` unwrapped and
-    smoothed in time by a Gaussian of ``sigma_frames`` (default
-    :data:`HEADING_SMOOTHING_FRAMES`; 0 = raw).
-
-    The raw hip + shoulder line swings with every step (torso twist, ±10° at gait frequency);
-    in a heading frame that swings with it, the root's yaw rate and sideways velocity oscillate
-    with large amplitude, and any error the tokenizer makes in them integrates into drift of
-    the whole body. A smoothed heading keeps the twist in the joint positions (``RIC``) and
-    the root channels slow; the inverse stays exact (it integrates whatever heading defined
-    the features).
-
-    Args:
-        joints: (T, 24, 3) SMPL joints, metres, z up.
-    """
-    from scipy.ndimage import gaussian_filter1d
-
-    sigma = HEADING_SMOOTHING_FRAMES if sigma_frames is None else float(sigma_frames)
-    theta = np.unwrap(heading_angles(joints))
-    if sigma <= 0 or len(theta) < 2:
-        return theta
-    return gaussian_filter1d(theta, sigma, mode="nearest")
 
 
 def _rot_z(angles: np.ndarray) -> np.ndarray:
@@ -231,7 +205,7 @@ def joints_to_features(joints: np.ndarray, fps: float = FPS) -> np.ndarray:
         raise ValueError("joints contain NaN or inf")
     joints = joints.copy()
     joints[..., 2] -= floor_height(joints)
-    theta = feature_heading(joints)
+    theta = heading_angles(joints)
     to_heading = _rot_z(-theta)                                   # world → heading frame
     root = joints[:, 0]
     n = joints.shape[0] - 1

@@ -30,8 +30,8 @@ import torch
 from e2h.motion.features import (
     FPS,
     Normalizer,
-    feature_heading,
     features_to_joints,
+    heading_angles,
     joints_to_clip,
     joints_to_features,
 )
@@ -223,7 +223,7 @@ def reconstruct(tokenizer: MotionTokenizer, normalizer: Normalizer, joints: np.n
     feats = feats[:n]
     codes = tokenizer.encode(torch.from_numpy(normalizer.normalize(feats).astype(np.float32))[None])
     recon = normalizer.denormalize(tokenizer.decode(codes)[0].numpy().astype(np.float64))
-    theta0, pos0 = float(feature_heading(joints)[0]), joints[0, 0, :2]
+    theta0, pos0 = float(heading_angles(joints[:1])[0]), joints[0, 0, :2]
     return (features_to_joints(feats, heading0=theta0, position0=pos0),
             features_to_joints(recon, heading0=theta0, position0=pos0))
 
