@@ -75,7 +75,7 @@ def generation_strip(rows: Sequence[tuple[str, np.ndarray]], path: Path | str,
             if c == 0:
                 ax.set_ylabel(label, fontsize=8)
     fig.suptitle(title, fontsize=9)
-    fig.subplots_adjust(left=0.05, right=0.99, bottom=0.02, top=0.86 if len(rows) < 3 else 0.92,
+    fig.subplots_adjust(left=0.1, right=0.99, bottom=0.02, top=0.86 if len(rows) < 3 else 0.92,
                         wspace=0.05, hspace=0.25)
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=80, format="png")
