@@ -22,9 +22,9 @@ motion:
   # GPT-2-small-sized decoder (12 layers, d=768), T2M-evaluator-sized judge embeddings (512);
   # 40 training clips per keyword, 10 generated per keyword (multimodality needs several).
   features: {train_variations_per_keyword: 40}
-  tokenizer: {width: 512, code_dim: 512, n_codes: 512, depth: 3, steps: 100000, batch_size: 256, lr: 2.0e-4, position_weight: 20.0}
+  tokenizer: {width: 512, code_dim: 512, n_codes: 512, depth: 3, steps: 100000, batch_size: 256, lr: 2.0e-4}
   lm: {d_model: 768, n_heads: 12, n_layers: 12, ffn_dim: 3072, max_len: 128, steps: 100000, batch_size: 64, lr: 1.0e-4}
-  judge: {width: 512, embed_dim: 512, n_layers: 4, steps: 20000, batch_size: 128, lr: 1.0e-4, augment_copies: 3}
+  judge: {width: 512, embed_dim: 512, n_layers: 4, steps: 20000, batch_size: 128, lr: 1.0e-4}
   generate: {clips_per_keyword: 10}
 preprocess:
   ica:
