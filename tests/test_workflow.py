@@ -95,7 +95,7 @@ def test_reports_have_every_section(tiny_run):
 
     subject = (tiny_run / "results/reports/sub-01.html").read_text()
     assert section_ids(subject) == ["Dataset", "Preprocessing", "Preprocessing_vs_ground_truth",
-                                    "Decoding", "Closed_loop"]
+                                    "Decoding", "Motion_generation", "Closed_loop"]
     summary = (tiny_run / "results/reports/summary.html").read_text()
     assert section_ids(summary) == ["Decoding", "Closed_loop", "Motion_generation", "Control"]
 

@@ -284,3 +284,68 @@ def test_external_clips_plug_in_as_joints_npy(tmp_path):
     np.save(path, joints)
     with pytest.raises(E2HInputError, match=r"waving_ext\.npy: joints frame 4: non-finite"):
         load_external_clip(path, "waving", "waving_ext")
+
+
+def test_recover_joints_matches_the_numpy_inverse():
+    """The tokenizer's differentiable inverse (position loss) equals features_to_joints."""
+    from e2h.motion.tokenizer import recover_joints
+
+    joints = _clip_joints("turning", style=1, duration_s=1.0)
+    feats = joints_to_features(joints)
+    back = recover_joints(torch.from_numpy(feats)[None])[0].numpy()
+    np.testing.assert_allclose(back, features_to_joints(feats), atol=1e-9)
+
+
+def test_generation_report_fragment_draws_a_strip_per_keyword(tmp_path):
+    import json
+
+    from e2h.motion.figures import generation_fragment, generation_strip
+    from e2h.motion.io import save_clip
+
+    clips = {}
+    for word in ("walking", "waving"):
+        joints = _clip_joints(word, duration_s=1.0)
+        for kind in ("gen", "lib"):
+            path = tmp_path / f"{word}_{kind}.npz"
+            save_clip(joints_to_clip(joints, 30.0, word, f"{word}_{kind}"), path)
+            clips[word, kind] = path
+    table = tmp_path / "eval.md"
+    table.write_text("| set | r_precision_top1 |\n| --- | --- |\n| generated | 0.9 |\n")
+    out = generation_fragment({w: [clips[w, "gen"]] for w in ("walking", "waving")},
+                              {w: clips[w, "lib"] for w in ("walking", "waving")}, table,
+                              tmp_path / "fragment", n_panels=3)
+    manifest = json.loads((out / "fragment.json").read_text())
+    images = [i for i in manifest["items"] if i["kind"] == "image"]
+    assert [i["title"] for i in images] == ["Generated: walking", "Generated: waving"]
+    for item in images:
+        assert (out / item["file"]).stat().st_size > 1000
+    assert "| generated | 0.9 |" in (out / manifest["items"][0]["file"]).read_text()
+    assert (out / images[0]["file"]).read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    bad = _clip_joints("walking", duration_s=0.5)
+    bad[2, 3, 0] = np.nan
+    with pytest.raises(ValueError, match="generated: joints contain NaN"):
+        generation_strip([("generated", bad)], tmp_path / "bad.png")
+    assert not (tmp_path / "bad.png").exists()
+
+
+def test_judge_augmentation_keeps_the_legs_and_changes_travel():
+    from e2h.motion.judge import augment_points
+
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    idx = {n: i for i, n in enumerate(names)}
+    points = _clip_joints("walking", duration_s=1.0)[:, [JOINT_INDEX[n] for n in names]]
+    straight = JudgeTraining(travel_scale=(2.0, 2.0), yaw_rate_max=0.0, arm_rotation_deg=0.0,
+                             shoulder_width_scale=(1.0, 1.0), torso_height_scale=(1.0, 1.0))
+    out = augment_points(points, names, np.random.default_rng(0), straight)
+    travel = np.linalg.norm(points[-1, 0, :2] - points[0, 0, :2])
+    assert np.linalg.norm(out[-1, 0, :2] - out[0, 0, :2]) == pytest.approx(2 * travel)
+    np.testing.assert_allclose(out - out[:, :1], points - points[:, :1], atol=1e-12)
+    turned = augment_points(points, names, np.random.default_rng(0), JudgeTraining())
+    knee = idx["left_knee"]
+    for a, b in ((points, turned),):
+        thigh_a = a[:, knee] - a[:, 0]
+        thigh_b = b[:, knee] - b[:, 0]
+        np.testing.assert_allclose(np.linalg.norm(thigh_a, axis=1),
+                                   np.linalg.norm(thigh_b, axis=1), atol=1e-9)
+        np.testing.assert_allclose(thigh_a[:, 2], thigh_b[:, 2], atol=1e-9)
+    assert np.isfinite(turned).all() and not np.allclose(turned, points)

@@ -97,7 +97,7 @@ def run_closed_loop_report(args: argparse.Namespace) -> int:
     from e2h.report import ReportFragment
 
     results = [json.loads(p.read_text()) for p in args.results]
-    fragment = ReportFragment("Closed loop", order=70)
+    fragment = ReportFragment("Closed loop", order=80)
     budget = results[0]["budget_s"]
     fragment.add_table(subject_table(results), "closed_loop", "Closed-loop results",
                        float_format="{:.1f}", na_rep="–",

@@ -82,6 +82,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="config sections (motion, robot) as JSON or @file.json; default: none")
     p.set_defaults(func=run_judge_motion)
 
+    p = subparsers.add_parser("motion-generation-report", help="report fragment: a generated "
+                              "clip next to a library clip per keyword, and the eval table")
+    p.add_argument("--generated", required=True, type=Path, nargs="+")
+    p.add_argument("--library", required=True, type=Path, nargs="+")
+    p.add_argument("--table", type=Path, help="generation_eval.md")
+    p.add_argument("--out", required=True, type=Path, help="fragment folder")
+    p.add_argument("--panels", type=int, default=6)
+    p.set_defaults(func=run_generation_report)
+
     p = subparsers.add_parser("import-generated-motion", help="a clip of an external "
                               "text-to-motion model (joints .npy, AMASS npz) → common clip")
     p.add_argument("--source", required=True, type=Path)
@@ -176,7 +185,7 @@ def run_train_tokenizer(args: argparse.Namespace) -> int:
     options = settings(args.config, "tokenizer")
     weights = feature_weights(float(options["root_weight"]), float(options["rotation_weight"]))
     model, history = train_tokenizer(norm, sizes, training, int(args.config["seed"]),
-                                     _progress("tokenizer"), weights)
+                                     _progress("tokenizer"), weights, normalizer)
     seconds = time.perf_counter() - start
     _save(args.out, tokenizer_state(model, training) | {"normalizer": normalizer.state()})
     errors = [reconstruct(model, normalizer, j) for j, _, _ in clips[:: max(1, len(clips) // 48)]]
@@ -237,7 +246,7 @@ def judge_sizes(config: Mapping[str, Any], n_features: int, n_keywords: int):
     return (JudgeSizes(n_features=n_features, n_keywords=n_keywords, width=int(s["width"]),
                        embed_dim=int(s["embed_dim"]), n_layers=int(s["n_layers"])),
             JudgeTraining(steps=int(s["steps"]), batch_size=int(s["batch_size"]),
-                          lr=float(s["lr"])))
+                          lr=float(s["lr"]), augment_copies=int(s["augment_copies"])))
 
 
 def judge_names(config: Mapping[str, Any]) -> tuple[str, ...]:
@@ -350,6 +359,21 @@ def _rename(err: Exception, path: Path):
     raise err
 
 
+def run_generation_report(args: argparse.Namespace) -> int:
+    from e2h.motion.figures import generation_fragment
+    from e2h.motion.io import load_clip
+
+    generated: dict[str, list[Path]] = {}
+    for path in sorted(args.generated):
+        generated.setdefault(load_clip(path).keyword, []).append(path)
+    library: dict[str, Path] = {}
+    for path in sorted(args.library):
+        library.setdefault(load_clip(path).keyword, path)
+    generation_fragment(generated, library, args.table, args.out, n_panels=args.panels)
+    log.info("generation report: %d keywords -> %s", len(generated), args.out)
+    return 0
+
+
 def run_import_generated(args: argparse.Namespace) -> int:
     from e2h.motion.generate import load_external_clip
     from e2h.motion.io import save_clip
@@ -453,19 +477,21 @@ def run_evaluate(args: argparse.Namespace) -> int:
         rows[name] = _set_metrics(judge, emb, probs, labels, real_emb, seed)
         extra["judge_per_keyword"][name.replace(" ", "_")] = _per_keyword(labels, probs,
                                                                           judge.keywords)
-    if args.robot_generated:
-        per_clip = [clip_metrics(load_robot_clip(p), robot) for p in args.robot_generated]
-        extra["retarget_generated"] = {k: float(np.mean([m[k] for m in per_clip]))
-                                       for k in per_clip[0]}
-        extra["retarget_generated"]["joint_limit_violations"] = float(
+    for name, paths in (("retarget_generated", args.robot_generated),
+                        ("retarget_library", args.robot_library)):
+        if not paths:
+            continue
+        per_clip = [clip_metrics(load_robot_clip(p), robot) for p in paths]
+        extra[name] = {k: float(np.mean([m[k] for m in per_clip])) for k in per_clip[0]}
+        extra[name]["joint_limit_violations"] = float(
             sum(m["joint_limit_violations"] for m in per_clip))
     _write_table(args.out, rows)
     write_json(args.out.with_suffix(".json"), {"rows": rows, **extra,
                                                "n_training_clips": len(train)})
     log.info("generation evaluation:\n%s", _markdown(rows))
     flat = {f"{_slug(s)}_{k}": v for s, r in rows.items() for k, v in r.items()}
-    flat |= {f"retarget_generated_{k}": v
-             for k, v in (extra.get("retarget_generated") or {}).items()}
+    for name in ("retarget_generated", "retarget_library"):
+        flat |= {f"{name}_{k}": v for k, v in (extra.get(name) or {}).items()}
     log_run(args.config, RunKey(stage="evaluate_motion_generation"), metrics=flat,
             artifacts=[args.out, args.out.with_suffix(".md"), args.out.with_suffix(".json")])
     return 0
