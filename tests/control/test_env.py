@@ -76,3 +76,38 @@ def test_bad_clip_names_file_and_field(tmp_path):
              contacts=np.zeros((10, 2)), keyword="x")
     with pytest.raises(E2HInputError, match="nofps.npz: fps: missing"):
         TienKungEnv(clip_paths=[missing])
+
+
+def test_step_terms_and_fall_match_the_library_functions(wave_clips):
+    """The env's step computes rewards and falls on cached reference rows; they must equal
+    rewards.tracking_terms / regulariser_terms / weighted_sum and env.is_fall on the same state."""
+    from e2h.control import rewards as R
+    from e2h.control.env import is_fall
+    from e2h.control.robot import amp_state
+
+    env = TienKungEnv(clip_paths=wave_clips, randomize=True)
+    env.reset(seed=2)
+    rng = np.random.default_rng(0)
+    robot, falls = env.robot, 0
+    for _ in range(120):
+        prev_action, prev_qd = env.prev_action.copy(), env.prev_qd.copy()
+        action = rng.uniform(-1, 1, 20)
+        _, reward, terminated, truncated, info = env.step(action)
+        d, ref, t = env.data, env.ref, env.t
+        qd = d.qvel[robot.joint_dof]
+        terms = R.tracking_terms(d.qpos[robot.joint_qpos], ref.qpos[t, robot.joint_qpos], qd,
+                                 ref.qvel[t, robot.joint_dof], d.site_xpos[robot.keypoint_sites],
+                                 ref.keypoints[t], d.qpos[0:3], ref.qpos[t, 0:3], d.qpos[3:7],
+                                 ref.qpos[t, 3:7], env.reward_cfg["scales"])
+        terms |= R.regulariser_terms(action, prev_action, qd, (qd - prev_qd) / env.dt,
+                                     info["torque"], env.effort, env.reward_cfg["scales"])
+        assert info["terms"] == pytest.approx(terms, rel=1e-12, abs=1e-12)
+        assert reward == pytest.approx(R.weighted_sum(terms, env.reward_cfg["weights"]),
+                                       rel=1e-12)
+        assert terminated == is_fall(d, robot, ref.qpos[t], env.cfg)
+        np.testing.assert_array_equal(info["amp_obs"][len(info["amp_obs"]) // 2:],
+                                      amp_state(d, robot))
+        falls += terminated
+        if terminated or truncated:
+            env.reset()
+    assert falls > 0                  # random actions: the fall branch was exercised

@@ -17,7 +17,7 @@ from e2h.control.reference import load_reference
 from e2h.control.release import check_release
 from e2h.control.robot import SimRobot
 from e2h.control.settings import control_settings
-from e2h.control.train import train_policy
+from e2h.control.train import NormalizedPolicy, load_obs_norm, train_policy
 from e2h.errors import E2HInputError
 from e2h.robot.spec import tienkung_lite
 
@@ -51,10 +51,16 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     summary = train_policy(TINY, wave_clips, feasible, tmp_path / "policy")
     assert summary["timesteps"] >= 256 and summary["amp"] and summary["expert_source"] == "feasible"
     assert summary["amp_history"] and np.isfinite(summary["amp_history"][-1]["disc_loss"])
-    model = PPO.load(tmp_path / "policy" / "policy.zip", device="cpu")
+    # observations are standardised with the running statistics saved beside the zip
+    norm = load_obs_norm(tmp_path / "policy" / "obs_norm.npz")
+    assert norm["mean"].shape == (TienKungEnv().observation_space.shape[0],)
+    assert float(norm["count"]) >= 256 and (norm["var"] > 0).all()
+    model = NormalizedPolicy(PPO.load(tmp_path / "policy" / "policy.zip", device="cpu"), norm)
     env = TienKungEnv(clip_paths=wave_clips)
     obs, _ = env.reset(seed=0)
     action, _ = model.predict(obs, deterministic=True)
+    raw_action, _ = model.model.predict(obs, deterministic=True)
+    assert not np.allclose(action, raw_action)      # the normalisation is applied, not skipped
     assert action.shape == (20,)
     rows = evaluate(env.references, control_settings(TINY), tienkung_lite(), policy=model,
                     episodes=1, seed=1, randomize=False)
@@ -78,8 +84,36 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     venv = make_vec_env(env.references, control_settings(TINY), tienkung_lite(), 1, seed=0)
     resumed = build_model(venv, control_settings(TINY), 0, None)
     resumed.set_parameters(str(tmp_path / "policy" / "policy.zip"), device="cpu")
-    np.testing.assert_allclose(resumed.predict(obs, deterministic=True)[0], action, atol=1e-6)
+    np.testing.assert_allclose(resumed.predict(model.normalize(obs), deterministic=True)[0],
+                               action, atol=1e-6)
     venv.close()
+
+
+def test_checkpoint_wall_budget_and_resume(wave_clips, tmp_path):
+    config = TINY | {"control": TINY["control"] | {
+        "amp": TINY["control"]["amp"] | {"enabled": False},
+        "ppo": TINY["control"]["ppo"] | {"checkpoint_every": 128, "total_timesteps": 512}}}
+    first = train_policy(config | {"control": config["control"] | {"ppo": config["control"][
+        "ppo"] | {"max_wall_s": 1e-6}}}, wave_clips, [], tmp_path / "p")
+    # the wall budget stops it during the first rollout: no update, nothing checkpointed yet
+    assert first["stopped_at_wall_budget"] and first["timesteps"] < 512
+    full = train_policy(config, wave_clips, [], tmp_path / "p")
+    assert not full["stopped_at_wall_budget"] and full["timesteps"] == 512
+    checkpoint = tmp_path / "p" / "checkpoint"
+    done = json.loads((checkpoint / "curve.json").read_text())
+    assert done["timesteps"] == 512 and len(done["curve"]) == 4
+    assert (checkpoint / "obs_norm.npz").is_file() and (checkpoint / "policy.zip").is_file()
+    # resuming a finished run trains nothing more; a larger total continues from its step count
+    again = train_policy(config, wave_clips, [], tmp_path / "q", resume_from=checkpoint)
+    assert again["timesteps"] == 512 and again["resumed_from"] == str(checkpoint)
+    more = train_policy(config | {"control": config["control"] | {"ppo": config["control"][
+        "ppo"] | {"total_timesteps": 768}}}, wave_clips, [], tmp_path / "r",
+        resume_from=checkpoint)
+    assert more["timesteps"] == 768 and len(more["curve"]) == 6
+    assert [r["timesteps"] for r in more["curve"]] == [128.0 * k for k in range(1, 7)]
+    a = load_obs_norm(checkpoint / "obs_norm.npz")
+    b = load_obs_norm(tmp_path / "r" / "obs_norm.npz")
+    assert float(b["count"]) >= float(a["count"]) + 256     # the statistics carried on
 
 
 def test_check_references_command_writes_the_table_and_logs(wave_clips, tmp_path, mlflow_uri):

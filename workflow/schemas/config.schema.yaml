@@ -9,7 +9,7 @@ properties:
   preset:
     description: Data-size and budget preset (workflow/presets/NAME.yaml) put under this config.
     type: string
-    enum: [tiny, default, paper]
+    enum: [tiny, default, full, paper]
     default: default
   seed:
     description: Root seed of every random choice (data synthesis, splits, model init).
@@ -780,6 +780,10 @@ properties:
             items: {type: integer, minimum: 1}
             default: [256, 256]
           log_std_init: {description: "Initial log std of the Gaussian policy.", type: number, default: -1.5}
+          normalize_obs: {description: "Standardise the policy's observations with running statistics (SB3 VecNormalize, observations only, clipped to ±10); saved beside the policy as obs_norm.npz and applied at evaluation.", type: boolean, default: true}
+          checkpoint_every: {description: "Write {policy}/checkpoint/ (policy, obs statistics, discriminator, curve) every this many env steps; 0 → never.", type: integer, minimum: 0, default: 0}
+          max_wall_s: {description: "Stop training after this many wall-clock seconds (the summary records it); null → no limit.", type: [number, "null"], exclusiveMinimum: 0, default: null}
+          resume: {description: "train_policy continues from {policy}/checkpoint/ when one is there (a run that was stopped); total_timesteps counts the whole run.", type: boolean, default: false}
       randomization:
         description: Sim-to-real hygiene (on in the paper preset).
         type: object

@@ -54,7 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="feasible references (expert data of the discriminator)")
     p.add_argument("--out-dir", required=True, type=Path)
     p.add_argument("--timesteps", type=int, default=None, help="override ppo.total_timesteps")
-    p.add_argument("--resume", action="store_true", help="continue from out-dir/policy.zip")
+    p.add_argument("--resume", action="store_true", help="continue from out-dir/checkpoint/ "
+                   "(as control.ppo.resume: true)")
     p.set_defaults(func=run_train_policy)
 
     p = subparsers.add_parser("evaluate-policy", help="eval table per keyword: policy vs the "
@@ -173,10 +174,13 @@ def run_feasible_references(args: argparse.Namespace) -> int:
 
 
 def run_train_policy(args: argparse.Namespace) -> int:
+    from e2h.control.settings import control_settings
     from e2h.control.train import train_policy
     from e2h.tracking import RunKey, log_run
 
-    resume = args.out_dir / "policy.zip" if args.resume else None
+    # continue a stopped run from its checkpoint (absent → a fresh run)
+    resume = (args.out_dir / "checkpoint" if args.resume
+              or control_settings(args.config)["ppo"]["resume"] else None)
     summary = train_policy(args.config, args.clips, args.expert, args.out_dir,
                            total_timesteps=args.timesteps, resume_from=resume)
     log.info("%s: %d steps in %.0f s (%.0f steps/s), final success %s", args.name,
@@ -198,7 +202,9 @@ def run_train_policy(args: argparse.Namespace) -> int:
 
 
 def load_policy(policy_dir: Path, config, release: bool):
-    """(SB3 model, discriminator or None, manifest or train.json) of a policy folder."""
+    """(policy, discriminator or None, manifest or train.json) of a policy folder; the policy is
+    the SB3 model behind :class:`e2h.control.train.NormalizedPolicy` (``obs_norm.npz`` applied
+    when the folder has one), so ``predict`` takes raw env observations."""
     import torch
     from stable_baselines3 import PPO
 
@@ -221,7 +227,18 @@ def load_policy(policy_dir: Path, config, release: bool):
     zip_path = policy_dir / "policy.zip"
     if not zip_path.is_file():
         raise E2HInputError(zip_path, "<file>", "policy checkpoint does not exist")
-    model = PPO.load(str(zip_path), device="cpu")
+    from e2h.control.train import NormalizedPolicy, load_obs_norm
+
+    norm_path = policy_dir / "obs_norm.npz"
+    if info.get("obs_normalized") and not norm_path.is_file():
+        where = policy_dir / ("manifest.json" if release else "train.json")
+        raise E2HInputError(where, "obs_normalized", f"the policy was trained on normalised "
+                            f"observations, but {norm_path} (their statistics) is missing")
+    norm = load_obs_norm(norm_path) if norm_path.is_file() else None
+    model = NormalizedPolicy(PPO.load(str(zip_path), device="cpu"), norm)
+    if norm is not None and norm["mean"].shape != model.observation_space.shape:
+        raise E2HInputError(norm_path, "mean", f"shape {norm['mean'].shape}, the policy's "
+                                               f"observation is {model.observation_space.shape}")
     disc = None
     disc_path = policy_dir / "discriminator.pt"
     if disc_path.is_file():
@@ -332,9 +349,12 @@ def run_release_policy(args: argparse.Namespace) -> int:
                 "command": args.train_command, "commit": git_commit(),
                 "config_hash": config_hash(args.config), "timesteps": train["timesteps"],
                 "clips": train["clips"], "eval": evaluation["table"],
+                "obs_normalized": bool(train.get("obs_normalized", False)),
+                "wall_s": train.get("wall_s"), "steps_per_s": train.get("steps_per_s"),
+                "stopped_at_wall_budget": train.get("stopped_at_wall_budget"),
                 "eval_clips_seen_in_training": evaluation.get("clips_seen_in_training")}
     with atomic_dir(args.out_dir) as tmp:
-        for name in ("policy.zip", "discriminator.pt"):
+        for name in ("policy.zip", "obs_norm.npz", "discriminator.pt"):
             if (args.policy_dir / name).is_file():
                 shutil.copy2(args.policy_dir / name, tmp / name)
         write_json(tmp / "manifest.json", manifest)

@@ -31,7 +31,9 @@
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -47,13 +49,30 @@ from e2h.control.robot import (
     amp_state_dim,
     foot_contacts,
     root_rotation,
-    yaw_rotation,
 )
 from e2h.control.settings import DEFAULTS, _merge
 from e2h.robot.spec import RobotSpec, tienkung_lite
 
 ENV_ID = "E2H-TienKung-v0"
 OBS_VERSION = "tienkung-track-v1"   # bump when the observation layout changes (releases check it)
+
+
+@dataclass
+class _RefArrays:
+    """One reference's rows as contiguous arrays (T frames): joint angles (T, n) and velocities
+    (T, n), root position (T, 3) m, quaternion (T, 4) wxyz, base up axis (T, 3) in the world,
+    keypoints relative to the root (T, K, 3) m, the static observation rows and headings (rad)."""
+
+    ref: Reference
+    n: int
+    q: np.ndarray
+    qd: np.ndarray
+    root: np.ndarray
+    quat: np.ndarray
+    up: np.ndarray
+    kp_local: np.ndarray
+    static: np.ndarray
+    yaw: np.ndarray
 
 
 def stand_reference(robot: SimRobot, dt: float, seconds: float = 4.0) -> Reference:
@@ -166,6 +185,21 @@ class TienKungEnv(gym.Env):
                            if self.rand_cfg["push_interval_s"] else 0)
         self._forced_clip: int | None = None
         self._ref_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
+        self._arrays_cache: dict[int, _RefArrays] = {}
+        # index views used on every step (slices where the model's addresses are contiguous)
+        self._jq = _as_index(self.robot.joint_qpos)
+        self._jd = _as_index(self.robot.joint_dof)
+        self._act = _as_index(self.robot.actuator_ids)
+        self._kp_sites = self.robot.keypoint_sites
+        self._n_kp = len(self.robot.keypoint_sites)
+        self._root_body = self.robot.root_body
+        self._scales = self.reward_cfg["scales"]
+        R.weighted_sum(dict.fromkeys(R.TERMS, 0.0), self.reward_cfg["weights"])  # unknown names
+        self._weights = [(k, float(self.reward_cfg["weights"].get(k, 0.0))) for k in R.TERMS]
+        self._action_scale = float(env["action_scale"])
+        self._horizon = np.asarray(self.horizon, dtype=int)
+        self._obs = np.zeros(obs_dim)
+        self._obs_ref = self._obs[14 + 3 * n:].reshape(len(self.horizon), n + 12)
 
     # --- gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
@@ -214,45 +248,73 @@ class TienKungEnv(gym.Env):
         return self._observation(), {"clip": self.ref.name, "frame": start}
 
     def step(self, action):
-        action = np.clip(np.asarray(action, dtype=float), -1.0, 1.0)
+        action = np.asarray(action, dtype=float).clip(-1.0, 1.0)
+        data, robot = self.data, self.robot
+        c = self._arrays(self.ref)
         target = self._targets(action)
-        self.data.ctrl[self.robot.actuator_ids] = target
+        data.ctrl[self._act] = target
         if self.randomize and self.push_every and self.steps and self.steps % self.push_every == 0:
             kick = self.np_random.uniform(-1, 1, 2) * float(self.rand_cfg["push_velocity"])
-            self.data.qvel[0:2] += kick
-        for _ in range(self.decimation):
-            mujoco.mj_step(self.model, self.data)
-        mujoco.mj_kinematics(self.model, self.data)
-        self.t = min(self.t + 1, self.ref.n_frames - 1)
+            data.qvel[0:2] += kick
+        mujoco.mj_step(self.model, data, nstep=self.decimation)
+        mujoco.mj_kinematics(self.model, data)
+        self.t = t = min(self.t + 1, c.n - 1)
         self.steps += 1
-        data, robot, ref, t = self.data, self.robot, self.ref, self.t
-        q = data.qpos[robot.joint_qpos]
-        qd = data.qvel[robot.joint_dof]
+        qpos, qvel = data.qpos, data.qvel
+        q = qpos[self._jq]
+        qd = qvel[self._jd].copy()
         qdd = (qd - self.prev_qd) / self.dt
-        torque = data.actuator_force[robot.actuator_ids].copy()
-        keypoints = data.site_xpos[robot.keypoint_sites]
-        root = data.qpos[0:3]
-        scales = self.reward_cfg["scales"]
-        terms = R.tracking_terms(q, ref.qpos[t, robot.joint_qpos], qd, ref.qvel[t, robot.joint_dof],
-                                 keypoints, ref.keypoints[t], root, ref.qpos[t, 0:3],
-                                 data.qpos[3:7], ref.qpos[t, 3:7], scales)
-        terms |= R.regulariser_terms(action, self.prev_action, qd, qdd, torque, self.effort, scales)
-        reward = R.weighted_sum(terms, self.reward_cfg["weights"])
+        torque = data.actuator_force[self._act].copy()
+        root = qpos[0:3]
+        quat = qpos[3:7]
+        # tracking terms (rewards.tracking_terms, on the cached reference rows)
+        sc = self._scales
+        dq = q - c.q[t]
+        dqd = qd - c.qd[t]
+        kp = ((data.site_xpos[self._kp_sites] - root) - c.kp_local[t]).ravel()
+        droot = root - c.root[t]
+        angle = 2.0 * math.acos(min(1.0, abs(float(quat @ c.quat[t]))))
+        terms = {
+            "joint_pos": math.exp(-sc["joint_pos"] * float(dq @ dq)),
+            "joint_vel": math.exp(-sc["joint_vel"] * float(dqd @ dqd)),
+            "keypoints": math.exp(-sc["keypoints"] * float(kp @ kp) / self._n_kp),
+            "root": math.exp(-sc["root"] * (float(droot @ droot) + 0.1 * angle ** 2)),
+        }
+        # regularisers (rewards.regulariser_terms)
+        da = action - self.prev_action
+        tau = torque / self.effort
+        terms["action_rate"] = math.exp(-sc["action_rate"] * math.sqrt(float(da @ da)))
+        terms["joint_vel_reg"] = math.exp(-sc["joint_vel_reg"] * float(qd @ qd))
+        terms["joint_acc"] = math.exp(-sc["joint_acc"] * float(qdd @ qdd))
+        terms["torque"] = math.exp(-sc["torque"] * math.sqrt(float(tau @ tau)))
+        reward = float(sum(w * terms[k] for k, w in self._weights))
         self.contacts, other_contact = foot_contacts(data, robot)
-        rot = root_rotation(data, robot)
-        fell = is_fall(data, robot, ref.qpos[t], self.cfg, other_contact)
-        truncated = bool(not fell and (t >= ref.n_frames - 1 or self.steps >= self.max_steps))
-        amp_now = amp_state(data, robot)
+        rot = data.xmat[self._root_body].reshape(3, 3)
+        fell = self._fell(rot, c, t, other_contact)
+        truncated = bool(not fell and (t >= c.n - 1 or self.steps >= self.max_steps))
+        amp_now = amp_state(data, robot, rot)
         info = {
             "amp_obs": np.concatenate([self.amp_prev, amp_now]),
-            "terms": terms, "torque": torque, "clip": ref.name, "frame": t, "fell": fell,
+            "terms": terms, "torque": torque, "clip": self.ref.name, "frame": t, "fell": fell,
         }
         self.amp_prev = amp_now
         self.prev_action = action
-        self.prev_qd = qd.copy()
+        self.prev_qd = qd
         self.vel_idx = (self.vel_idx + 1) % len(self.vel_hist)
-        self.vel_hist[self.vel_idx] = rot.T @ data.qvel[0:3]
-        return self._observation(), reward, fell, truncated, info
+        self.vel_hist[self.vel_idx] = rot.T @ qvel[0:3]
+        return self._observation(rot), reward, fell, truncated, info
+
+    def _fell(self, rot: np.ndarray, c: _RefArrays, t: int, other_contact: bool) -> bool:
+        """:func:`is_fall` on the cached reference rows (the same tests, same thresholds)."""
+        qpos, cfg = self.data.qpos, self.cfg
+        tilt = np.degrees(np.arccos(np.clip(rot[:, 2] @ c.up[t], -1.0, 1.0)))
+        ref_z = float(c.root[t, 2])
+        floor = min(float(cfg["fall_height_m"]), ref_z - 0.25)
+        low_reference = ref_z < cfg["fall_height_m"]
+        d = qpos[0:3] - c.root[t]
+        return bool(qpos[2] < floor or tilt > cfg["max_tilt_deg"]
+                    or (other_contact and not low_reference)
+                    or math.sqrt(float(d @ d)) > cfg["max_root_error_m"])
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -274,35 +336,67 @@ class TienKungEnv(gym.Env):
     def _targets(self, action: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.ctrl_low, self.robot.ctrl_high
         if self.cfg["action_mode"] == "residual":
-            nxt = min(self.t + 1, self.ref.n_frames - 1)
-            target = self.ref.qpos[nxt, self.robot.joint_qpos] + float(
-                self.cfg["action_scale"]) * action
+            c = self._arrays(self.ref)
+            nxt = min(self.t + 1, c.n - 1)
+            target = c.q[nxt] + self._action_scale * action
         else:
             target = lo + 0.5 * (action + 1.0) * (hi - lo)
-        return np.clip(target, lo, hi)
+        return np.minimum(np.maximum(target, lo), hi)
 
-    def _observation(self) -> np.ndarray:
-        data, robot, ref = self.data, self.robot, self.ref
-        rot = root_rotation(data, robot)
-        heading = yaw_rotation(rot)
-        lin = rot.T @ data.qvel[0:3]
-        parts = [lin, self.vel_hist.mean(axis=0), data.qvel[3:6],
-                 rot.T @ np.array([0.0, 0.0, -1.0]),
-                 data.qpos[robot.joint_qpos] - self.default_pose,
-                 0.1 * data.qvel[robot.joint_dof], self.contacts.astype(float), self.prev_action]
-        yaw = np.arctan2(rot[1, 0], rot[0, 0])
-        static, ryaws = self._ref_static(ref)
-        n = robot.n_joints
-        for h in self.horizon:
-            k = min(self.t + h, ref.n_frames - 1)
-            parts += [static[k, :n], heading.T @ (ref.qpos[k, 0:3] - data.qpos[0:3]),
-                      static[k, n:n + 3], [np.sin(ryaws[k] - yaw), np.cos(ryaws[k] - yaw)],
-                      static[k, n + 3:]]
-        obs = np.concatenate(parts).astype(np.float32)
+    def _observation(self, rot: np.ndarray | None = None) -> np.ndarray:
+        data, robot = self.data, self.robot
+        if rot is None:
+            rot = root_rotation(data, robot)
+        c = self._arrays(self.ref)
+        yaw = math.atan2(rot[1, 0], rot[0, 0])
+        cy, sy = math.cos(yaw), math.sin(yaw)
+        obs, n = self._obs, robot.n_joints
+        qvel = data.qvel
+        obs[0:3] = rot.T @ qvel[0:3]
+        obs[3:6] = self.vel_hist.sum(axis=0) / len(self.vel_hist)
+        obs[6:9] = qvel[3:6]
+        obs[9:12] = -rot[2]                       # R^T (0, 0, -1)
+        obs[12:12 + n] = data.qpos[self._jq] - self.default_pose
+        obs[12 + n:12 + 2 * n] = 0.1 * qvel[self._jd]
+        obs[12 + 2 * n:14 + 2 * n] = self.contacts
+        obs[14 + 2 * n:14 + 3 * n] = self.prev_action
+        ks = np.minimum(self.t + self._horizon, c.n - 1)
+        rel = c.root[ks] - data.qpos[0:3]                               # (H, 3) world
+        block = self._obs_ref                                            # (H, n + 12) view
+        block[:, :n] = c.static[ks, :n]                                  # joints
+        block[:, n] = cy * rel[:, 0] + sy * rel[:, 1]                    # root, heading frame
+        block[:, n + 1] = -sy * rel[:, 0] + cy * rel[:, 1]
+        block[:, n + 2] = rel[:, 2]
+        block[:, n + 3:n + 6] = c.static[ks, n:n + 3]                    # gravity
+        dyaw = c.yaw[ks] - yaw
+        block[:, n + 6] = np.sin(dyaw)
+        block[:, n + 7] = np.cos(dyaw)
+        block[:, n + 8:] = c.static[ks, n + 3:]                          # velocity, height
+        out = obs.astype(np.float32)
         if self.randomize and self.rand_cfg["obs_noise"]:
-            obs += self.np_random.normal(0, float(self.rand_cfg["obs_noise"]),
-                                         obs.shape).astype(np.float32)
-        return obs
+            out += self.np_random.normal(0, float(self.rand_cfg["obs_noise"]),
+                                         out.shape).astype(np.float32)
+        return out
+
+    def _arrays(self, ref: Reference) -> _RefArrays:
+        """The per-frame reference rows the step reads (cached per reference)."""
+        cached = self._arrays_cache.get(id(ref))
+        if cached is not None and cached.ref is ref:
+            return cached
+        static, yaw = self._ref_static(ref)
+        rot = np.empty((ref.n_frames, 9))
+        for k in range(ref.n_frames):
+            mujoco.mju_quat2Mat(rot[k], ref.qpos[k, 3:7])
+        root = np.ascontiguousarray(ref.qpos[:, 0:3])
+        cached = _RefArrays(
+            ref=ref, n=ref.n_frames, q=np.ascontiguousarray(ref.qpos[:, self.robot.joint_qpos]),
+            qd=np.ascontiguousarray(ref.qvel[:, self.robot.joint_dof]), root=root,
+            quat=np.ascontiguousarray(ref.qpos[:, 3:7]),
+            up=np.ascontiguousarray(rot.reshape(-1, 3, 3)[:, :, 2]),
+            kp_local=np.ascontiguousarray(ref.keypoints - root[:, None, :]),
+            static=static, yaw=yaw)
+        self._arrays_cache[id(ref)] = cached
+        return cached
 
     def _ref_static(self, ref: Reference) -> tuple[np.ndarray, np.ndarray]:
         """Per-frame observation parts that depend on the reference alone (cached): joints minus
@@ -338,6 +432,14 @@ class TienKungEnv(gym.Env):
         m.actuator_gainprm[:, 0] = nom["gainprm"] * kp
         m.actuator_biasprm[:, 1] = nom["biasprm"] * kp
         self.effort = np.abs(m.actuator_forcerange[self.robot.actuator_ids]).max(axis=1)
+
+
+def _as_index(idx: np.ndarray) -> slice | np.ndarray:
+    """A slice when ``idx`` is a run of consecutive integers (a view instead of a copy)."""
+    idx = np.asarray(idx, dtype=int)
+    if len(idx) and np.array_equal(idx, np.arange(idx[0], idx[0] + len(idx))):
+        return slice(int(idx[0]), int(idx[0]) + len(idx))
+    return idx
 
 
 def register() -> None:

@@ -122,18 +122,25 @@ def yaw_rotation(rot: np.ndarray) -> np.ndarray:
     return np.array([[c, -s, 0.0], [s, c, 0.0], [0.0, 0.0, 1.0]])
 
 
-def amp_state(data: mujoco.MjData, robot: SimRobot) -> np.ndarray:
+def amp_state(data: mujoco.MjData, robot: SimRobot, rot: np.ndarray | None = None) -> np.ndarray:
     """AMP features of one state (after kinematics): joint positions and velocities, end-effector
     positions in the base frame, root linear and angular velocity in the base frame, root height
-    and gravity in the base frame. Shared by the env (policy transitions) and the expert data."""
-    rot = root_rotation(data, robot)
+    and gravity in the base frame. Shared by the env (policy transitions) and the expert data.
+    ``rot``: the root rotation (3, 3) when the caller has it already. Returns (F,) float32."""
+    if rot is None:
+        rot = root_rotation(data, robot)
+    n = robot.n_joints
+    out = np.empty(2 * n + 3 * len(robot.ee_sites) + 10, dtype=np.float32)
     root = data.xpos[robot.root_body]
-    ee = (data.site_xpos[robot.ee_sites] - root) @ rot
-    lin = rot.T @ data.qvel[0:3]
-    ang = data.qvel[3:6]
-    gravity = rot.T @ np.array([0.0, 0.0, -1.0])
-    return np.concatenate([data.qpos[robot.joint_qpos], data.qvel[robot.joint_dof], ee.ravel(),
-                           lin, ang, [root[2]], gravity]).astype(np.float32)
+    out[0:n] = data.qpos[robot.joint_qpos]
+    out[n:2 * n] = data.qvel[robot.joint_dof]
+    e = 2 * n + 3 * len(robot.ee_sites)
+    out[2 * n:e] = ((data.site_xpos[robot.ee_sites] - root) @ rot).ravel()
+    out[e:e + 3] = rot.T @ data.qvel[0:3]
+    out[e + 3:e + 6] = data.qvel[3:6]
+    out[e + 6] = root[2]
+    out[e + 7:e + 10] = -rot[2]           # R^T (0, 0, -1)
+    return out
 
 
 def amp_state_dim(robot: SimRobot) -> int:
@@ -148,14 +155,27 @@ def _geom_classes(ngeom: int, floor: np.ndarray, feet: list[np.ndarray]) -> np.n
     return classes
 
 
+def contact_table(robot: SimRobot) -> np.ndarray:
+    """(ngeom, ngeom) int8: 1 left foot–floor, 2 right foot–floor, 3 other robot geom–floor,
+    0 anything else (robot–robot, floor–floor): the pair kinds :func:`foot_contacts` counts."""
+    cls = robot.geom_class
+    a, b = cls[:, None], cls[None, :]
+    with_floor = (a == -1) ^ (b == -1)
+    other = np.maximum(a, b)                 # the robot side of a floor pair
+    return np.where(with_floor, np.where(other == 0, 3, other), 0).astype(np.int8)
+
+
 def foot_contacts(data: mujoco.MjData, robot: SimRobot) -> tuple[np.ndarray, bool]:
     """(left, right) foot-on-floor flags, and whether any non-foot robot geom touches the floor."""
     feet = np.zeros(2, dtype=bool)
-    if data.ncon == 0:
+    ncon = data.ncon
+    if ncon == 0:
         return feet, False
-    cls = robot.geom_class[data.contact.geom[: data.ncon]]       # (ncon, 2)
-    with_floor = (cls[:, 0] == -1) ^ (cls[:, 1] == -1)
-    other = cls[with_floor].max(axis=1)                          # the robot side of the pair
-    feet[0] = bool((other == 1).any())
-    feet[1] = bool((other == 2).any())
-    return feet, bool((other == 0).any())
+    table = robot.__dict__.get("_contact_table")
+    if table is None:
+        table = robot.__dict__["_contact_table"] = contact_table(robot)
+    geom = data.contact.geom[:ncon]
+    kinds = np.bincount(table[geom[:, 0], geom[:, 1]], minlength=4)
+    feet[0] = kinds[1] > 0
+    feet[1] = kinds[2] > 0
+    return feet, bool(kinds[3] > 0)

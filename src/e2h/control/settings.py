@@ -37,6 +37,7 @@ DEFAULTS: dict[str, Any] = {
         "total_timesteps": 20000, "n_envs": 2, "n_steps": 512, "batch_size": 256, "n_epochs": 5,
         "learning_rate": 3.0e-4, "gamma": 0.95, "gae_lambda": 0.95, "clip_range": 0.2,
         "ent_coef": 0.0, "net_arch": [256, 256], "log_std_init": -1.5, "vec_env": "dummy",
+        "normalize_obs": True, "checkpoint_every": 0, "max_wall_s": None, "resume": False,
     },
     "randomization": {
         "enabled": False, "friction": [0.7, 1.3], "mass_scale": [0.9, 1.1],

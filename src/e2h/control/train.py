@@ -1,10 +1,17 @@
 """Train a tracking policy: SB3 PPO (+ AMP when ``amp.enabled``) on the Tien Kung env.
 
 Outputs in the policy folder: ``policy.zip`` (SB3 PPO zip; load with ``PPO.load``),
-``discriminator.pt`` (state_dict, ``weights_only`` loadable), ``train.json`` (settings, the
-observation spec, learning curve: success = episodes that reach the clip's end without a fall,
-against environment steps and wall time). Training resumes from an earlier ``policy.zip`` with
-``resume_from``.
+``obs_norm.npz`` (when ``ppo.normalize_obs``: the running mean/variance of the observations that
+the policy's input is standardised with, ``(obs − mean) / sqrt(var + 1e-8)`` clipped to ±``clip``;
+plain arrays, no pickle), ``discriminator.pt`` (state_dict, ``weights_only`` loadable),
+``train.json`` (settings, the observation spec, learning curve: success = episodes that reach the
+clip's end without a fall, against environment steps and wall time).
+
+Long runs: every ``ppo.checkpoint_every`` environment steps the same files (and the curve so far)
+are written atomically to ``{out}/checkpoint/``; ``ppo.max_wall_s`` stops training at a wall-time
+budget (the summary says so). ``resume_from`` (a folder with ``policy.zip``, e.g. that
+checkpoint) continues a run: weights, observation statistics, discriminator, step count and curve,
+up to ``total_timesteps`` in all.
 """
 
 from __future__ import annotations
@@ -19,7 +26,7 @@ import torch
 from stable_baselines3 import PPO
 from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
-from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv
+from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
 from e2h.control.env import TienKungEnv, observation_spec
 from e2h.control.expert import expert_pairs
@@ -48,19 +55,77 @@ def make_vec_env(references: Sequence[Reference], settings: Mapping[str, Any], s
     return venv
 
 
-class CurveCallback(BaseCallback):
-    """Per rollout: steps, wall time, episodes finished, success (clip end without a fall)."""
+OBS_CLIP = 10.0
 
-    def __init__(self):
+
+def save_obs_norm(venv: VecNormalize, path: Path | str) -> None:
+    """The observation statistics of a VecNormalize as plain arrays (no pickle)."""
+    rms = venv.obs_rms
+    with atomic_path(path) as tmp:
+        np.savez(tmp, mean=rms.mean, var=rms.var, count=np.float64(rms.count),
+                 clip=np.float64(venv.clip_obs), epsilon=np.float64(venv.epsilon))
+
+
+def load_obs_norm(path: Path | str) -> dict[str, np.ndarray]:
+    """mean (D,), var (D,), count, clip, epsilon of :func:`save_obs_norm`; errors name the file."""
+    from e2h.errors import E2HInputError
+
+    try:
+        with np.load(path, allow_pickle=False) as npz:
+            norm = {k: np.asarray(npz[k], np.float64) for k in npz.files}
+    except (OSError, ValueError) as err:
+        raise E2HInputError(path, "<file>", f"not a readable npz ({err})") from None
+    for key in ("mean", "var", "count", "clip", "epsilon"):
+        if key not in norm:
+            raise E2HInputError(path, key, "missing")
+    return norm
+
+
+class NormalizedPolicy:
+    """A PPO model whose ``predict`` standardises raw env observations first (as in training)."""
+
+    def __init__(self, model, norm: Mapping[str, np.ndarray] | None):
+        self.model = model
+        self.observation_space = model.observation_space
+        self.action_space = model.action_space
+        self.norm = None
+        if norm is not None:
+            self.norm = (norm["mean"], np.sqrt(norm["var"] + float(norm["epsilon"])),
+                         float(norm["clip"]))
+
+    def normalize(self, obs: np.ndarray) -> np.ndarray:
+        if self.norm is None:
+            return obs
+        mean, std, clip = self.norm
+        return np.clip((obs - mean) / std, -clip, clip).astype(np.float32)
+
+    def predict(self, obs: np.ndarray, deterministic: bool = True):
+        return self.model.predict(self.normalize(obs), deterministic=deterministic)
+
+
+class CurveCallback(BaseCallback):
+    """Per rollout: steps, wall time, episodes finished, success (clip end without a fall).
+
+    Also writes a checkpoint every ``checkpoint_every`` steps (``save`` is called with the step
+    count) and stops training once ``max_wall_s`` seconds of wall time have passed."""
+
+    def __init__(self, rows: Sequence[Mapping[str, float]] = (), wall_offset: float = 0.0,
+                 max_wall_s: float | None = None, checkpoint_every: int = 0,
+                 save=None):
         super().__init__()
-        self.rows: list[dict[str, float]] = []
-        self._start = time.perf_counter()
+        self.rows: list[dict[str, float]] = [dict(r) for r in rows]
+        self._start = time.perf_counter() - float(wall_offset)
+        self.max_wall_s = float(max_wall_s) if max_wall_s else None
+        self.checkpoint_every = int(checkpoint_every or 0)
+        self._save = save
+        self._last_checkpoint = int(rows[-1]["timesteps"]) if rows else 0
+        self.stopped_at_wall_budget = False
         self._ends = 0
         self._falls = 0
         self._lengths: list[float] = []
         self._returns: list[float] = []
 
-    def _on_step(self) -> bool:
+    def _record(self) -> bool:
         for info, done in zip(self.locals["infos"], self.locals["dones"], strict=True):
             if done:
                 self._ends += 1
@@ -83,6 +148,20 @@ class CurveCallback(BaseCallback):
         })
         self._ends = self._falls = 0
         self._lengths, self._returns = [], []
+
+    def _on_rollout_start(self) -> None:
+        # called after the previous rollout's update, so a checkpoint holds trained weights
+        if (self._save is not None and self.checkpoint_every
+                and self.num_timesteps - self._last_checkpoint >= self.checkpoint_every):
+            self._save(self.rows)
+            self._last_checkpoint = self.num_timesteps
+
+    def _on_step(self) -> bool:
+        self._record()
+        if self.max_wall_s is not None and time.perf_counter() - self._start >= self.max_wall_s:
+            self.stopped_at_wall_budget = True
+            return False        # SB3 ends learn() here (the unfinished rollout is not trained on)
+        return True
 
 
 def _n_frames(path: Path | str) -> int:
@@ -109,14 +188,34 @@ def build_model(venv: VecEnv, settings: Mapping[str, Any], seed: int,
     return PPO("MlpPolicy", venv, **kwargs)
 
 
+def _write_policy(folder: Path, model, venv: VecEnv, use_amp: bool) -> None:
+    """policy.zip (+ obs_norm.npz, discriminator.pt) into ``folder``, each file atomically."""
+    folder.mkdir(parents=True, exist_ok=True)
+    with atomic_path(folder / "policy.zip") as tmp:
+        model.save(tmp)
+    if isinstance(venv, VecNormalize):
+        save_obs_norm(venv, folder / "obs_norm.npz")
+    else:
+        (folder / "obs_norm.npz").unlink(missing_ok=True)     # never a stale one from a run before
+    if use_amp:
+        with atomic_path(folder / "discriminator.pt") as tmp:
+            torch.save(model.discriminator.state_dict(), tmp)
+
+
 def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
                  expert_paths: Sequence[Path | str], out_dir: Path | str, *,
                  total_timesteps: int | None = None, resume_from: Path | str | None = None,
                  salt: int = 0) -> dict[str, Any]:
+    """Train (or continue) a policy; returns the ``train.json`` summary.
+
+    ``total_timesteps`` counts environment steps of the whole run, earlier runs resumed from
+    included; ``resume_from`` is a folder holding ``policy.zip`` (and ``obs_norm.npz``,
+    ``discriminator.pt``, ``curve.json`` when the run wrote them), ignored when absent."""
     torch.set_num_threads(1)
     settings = control_settings(config)
     spec = robot_spec_from_config(config)
     env_cfg = settings["env"]
+    ppo = settings["ppo"]
     dt = float(env_cfg["sim_dt"]) * int(env_cfg["decimation"])
     loader = SimRobot.load(spec, float(env_cfg["sim_dt"]))
     references = load_references(list(clip_paths), loader, dt)
@@ -132,32 +231,68 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
         if not experts:
             experts, expert_source = references, "kinematic (no feasible frames)"
         expert = expert_pairs(experts)
-    venv = make_vec_env(references, settings, spec, int(settings["ppo"]["n_envs"]), seed,
-                        kind=str(settings["ppo"]["vec_env"]))
+    venv = make_vec_env(references, settings, spec, int(ppo["n_envs"]), seed,
+                        kind=str(ppo["vec_env"]))
+    if ppo["normalize_obs"]:
+        venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP,
+                            gamma=float(ppo["gamma"]))
     model = build_model(venv, settings, seed, expert)
-    if resume_from and Path(resume_from).is_file():
-        model.set_parameters(str(resume_from), device="cpu")
-    steps = int(total_timesteps or settings["ppo"]["total_timesteps"])
-    curve = CurveCallback()
-    start = time.perf_counter()
-    model.learn(total_timesteps=steps, callback=curve, progress_bar=False)
-    wall = time.perf_counter() - start
-    venv.close()
     out_dir = Path(out_dir)
-    out_dir.mkdir(parents=True, exist_ok=True)
-    with atomic_path(out_dir / "policy.zip") as tmp:
-        model.save(tmp)
-    amp_history = []
-    if use_amp:
-        with atomic_path(out_dir / "discriminator.pt") as tmp:
-            torch.save(model.discriminator.state_dict(), tmp)
-        amp_history = model.amp_history
+    rows: list[dict[str, float]] = []
+    wall_before = 0.0
+    resumed_from = None
+    resume = Path(resume_from) if resume_from else None
+    if resume is not None and resume.is_dir() and (resume / "policy.zip").is_file():
+        resumed_from = str(resume)
+        model.set_parameters(str(resume / "policy.zip"), device="cpu")
+        if isinstance(venv, VecNormalize) and (resume / "obs_norm.npz").is_file():
+            norm = load_obs_norm(resume / "obs_norm.npz")
+            venv.obs_rms.mean, venv.obs_rms.var = norm["mean"], norm["var"]
+            venv.obs_rms.count = float(norm["count"])
+        if use_amp and (resume / "discriminator.pt").is_file():
+            model.discriminator.load_state_dict(torch.load(resume / "discriminator.pt",
+                                                           weights_only=True))
+        if (resume / "curve.json").is_file():
+            import json
+
+            done = json.loads((resume / "curve.json").read_text())
+            rows = done["curve"]
+            model.num_timesteps = int(done["timesteps"])
+            wall_before = float(done["wall_s"])
+    steps = int(total_timesteps or ppo["total_timesteps"])
+    steps_before = int(model.num_timesteps)
+    checkpoint_dir = out_dir / "checkpoint"
+    wall_budget = ppo["max_wall_s"]
+
+    def checkpoint(curve_rows: list[dict[str, float]]) -> None:
+        _write_policy(checkpoint_dir, model, venv, use_amp)
+        write_json(checkpoint_dir / "curve.json", {
+            "timesteps": int(model.num_timesteps), "curve": curve_rows,
+            "wall_s": wall_before + time.perf_counter() - start})
+
+    curve = CurveCallback(rows, wall_offset=wall_before,
+                          max_wall_s=None if wall_budget is None else float(wall_budget),
+                          checkpoint_every=int(ppo["checkpoint_every"]), save=checkpoint)
+    start = time.perf_counter()
+    remaining = max(0, steps - int(model.num_timesteps))
+    if remaining:
+        model.learn(total_timesteps=remaining, callback=curve, progress_bar=False,
+                    reset_num_timesteps=resumed_from is None)
+    wall = wall_before + time.perf_counter() - start
+    _write_policy(out_dir, model, venv, use_amp)
+    if int(ppo["checkpoint_every"]) and remaining:
+        checkpoint(curve.rows)              # the final state, so `resume` continues from here
+    venv.close()
+    amp_history = model.amp_history if use_amp else []
     summary = {
         "robot": spec.name, "obs_spec": observation_spec(settings, spec.name, loader.n_joints),
         "clips": [r.name for r in references], "keywords": sorted({r.keyword for r in references}),
         "expert_source": expert_source, "expert_pairs": 0 if expert is None else len(expert),
         "amp": use_amp, "timesteps": int(model.num_timesteps), "wall_s": wall,
-        "steps_per_s": model.num_timesteps / max(wall, 1e-9), "seed": seed,
+        "steps_per_s": (model.num_timesteps - steps_before) / max(wall - wall_before, 1e-9),
+        "seed": seed, "obs_normalized": bool(ppo["normalize_obs"]),
+        "total_timesteps": steps, "stopped_at_wall_budget": curve.stopped_at_wall_budget,
+        "max_wall_s": wall_budget, "resumed_from": resumed_from,
         "settings": {k: settings[k] for k in ("env", "rewards", "amp", "ppo", "randomization")},
         "curve": curve.rows, "amp_history": amp_history,
     }

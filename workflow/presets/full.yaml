@@ -1,0 +1,56 @@
+# The default's data with the `full` control budget: the Quickstart DAG (default.yaml, copied
+# here key for key; keep the two in step) whose policy trains for real. This is the preset
+# the release checkpoints in resources/policies/ are trained with (README, control section).
+synth:
+  eeg:
+    n_subjects: 3
+    n_sessions: 2
+    runs_per_session: 1
+    n_repetitions: 20
+    n_channels: 64
+    sfreq: 250.0
+    oracle_folds: 5
+    # A learnable default (bench/learnability_sweep.py, docs/learnability.png): with 20 cues
+    # per word the Conformer reaches ~90 % of what known topographies allow at -15 dB, half of
+    # it at -20 dB, and nothing at the paper-like -25..-31 dB (the paper preset keeps those).
+    signal:
+      snr_db_range: [-16.0, -14.0]
+# Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
+motion:
+  synth:
+    variations_per_keyword: 2
+    duration_s: 3.0
+  retarget:
+    ik_iterations: 4
+  # Generation: 8 training clips per keyword (192), a 64-wide VQ-VAE with 128 codes, a 3-layer
+  # d=128 LM, a 64-wide judge, 2 generated clips per keyword (a few minutes on 2 cores in all).
+  features: {train_variations_per_keyword: 8}
+  tokenizer: {width: 64, code_dim: 64, n_codes: 128, depth: 2, steps: 600}
+  lm: {d_model: 128, n_heads: 4, n_layers: 3, ffn_dim: 256, steps: 600}
+  judge: {width: 64, embed_dim: 32, n_layers: 3, steps: 400}
+  generate: {clips_per_keyword: 2}
+preprocess:
+  ica:
+    n_components: 30
+    max_fit_s: 2400
+# Decoders: a few minutes for 3 subjects x 2 vocabularies x all decoders on 2 cores
+# (8 band tokens, a 2-block d=64 Conformer, higher lr, small batches and a short warm-up for
+# the few hundred steps there are).
+features:
+  n_bands: 8
+decoder:
+  # The SSL ablation (conformer_nossl) runs in the paper preset or by config, not here.
+  decoders: [conformer, eegnet, csp, fbcsp, wavelet_lda, chance]
+  conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
+  train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
+# Control: the `full` budget -- PPO+AMP for at most ~80 min of wall time in ONE process on this
+# 2-core machine (stopped by max_wall_s, or at total_timesteps, whichever comes first; sized from
+# the measured training rate, see README), randomisation on while training, observation
+# normalisation, a checkpoint every 100k steps under results/control/{policy}/checkpoint/
+# (`--config control='{ppo: {resume: true}}'` continues from it), 10 eval episodes per clip.
+control:
+  randomization: {enabled: true}
+  ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
+        learning_rate: 2.0e-4, gamma: 0.97, checkpoint_every: 100000, max_wall_s: 4800}
+  eval: {episodes: 10, randomize: true}
+  render: {max_seconds: 6.0}
