@@ -89,7 +89,8 @@ def test_step_terms_and_fall_match_the_library_functions(wave_clips):
     env.reset(seed=2)
     rng = np.random.default_rng(0)
     robot, falls = env.robot, 0
-    for _ in range(120):
+    env.data.qvel[3] = 6.0              # a roll kick: this episode falls
+    for _ in range(200):
         prev_action, prev_qd = env.prev_action.copy(), env.prev_qd.copy()
         action = rng.uniform(-1, 1, 20)
         _, reward, terminated, truncated, info = env.step(action)
@@ -110,4 +111,4 @@ def test_step_terms_and_fall_match_the_library_functions(wave_clips):
         falls += terminated
         if terminated or truncated:
             env.reset()
-    assert falls > 0                  # random actions: the fall branch was exercised
+    assert falls > 0                  # the fall branch was exercised
