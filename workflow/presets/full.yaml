@@ -43,7 +43,7 @@ decoder:
   decoders: [conformer, eegnet, csp, fbcsp, wavelet_lda, chance]
   conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
-# Control: the `full` budget -- PPO+AMP for at most ~80 min of wall time in ONE process on this
+# Control: the `full` budget -- PPO+AMP for at most 70 min of wall time in ONE process on this
 # 2-core machine (stopped by max_wall_s, or at total_timesteps, whichever comes first; sized from
 # the measured training rate, see README), randomisation on while training, observation
 # normalisation, a checkpoint every 100k steps under results/control/{policy}/checkpoint/
@@ -51,6 +51,6 @@ decoder:
 control:
   randomization: {enabled: true}
   ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
-        learning_rate: 2.0e-4, gamma: 0.97, checkpoint_every: 100000, max_wall_s: 4800}
+        learning_rate: 2.0e-4, gamma: 0.97, checkpoint_every: 100000, max_wall_s: 4200}
   eval: {episodes: 10, randomize: true}
   render: {max_seconds: 6.0}
