@@ -1,7 +1,8 @@
 """Env throughput vs raw physics, and PPO+AMP training throughput vs plain PPO (one thread).
 
 1. raw ``mj_step`` of the same scene model at the same time step and decimation (policy-rate
-   steps/s of physics alone, PD targets held);
+   steps/s of physics alone, PD targets held; ``mj_step(m, d, nstep=decimation)``, the call
+   the env makes, so the ratio charges the env only for its own Python);
 2. ``TienKungEnv.step`` with zero residual actions (physics + observation + rewards + contacts +
    AMP features);
 3. two envs in SB3's DummyVecEnv (one process) vs SubprocVecEnv (two processes);
@@ -47,8 +48,7 @@ def raw_physics(model: mujoco.MjModel, qpos0: np.ndarray, decimation: int, steps
     mujoco.mj_forward(model, data)
     with Clock() as clock:
         for _ in range(steps):
-            for _ in range(decimation):
-                mujoco.mj_step(model, data)
+            mujoco.mj_step(model, data, nstep=decimation)    # as the env steps
     return clock
 
 

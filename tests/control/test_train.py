@@ -158,3 +158,34 @@ def test_mismatched_release_is_refused(tmp_path):
     path.write_text(json.dumps({"robot": "tienkung_lite"}))
     with pytest.raises(E2HInputError, match="obs_spec: missing"):
         check_release(path, "tienkung_lite", spec)
+
+
+class _RecordingJudge:
+    """Stands in for e2h.motion.judge.Judge (names, keywords, judge()) to test the plumbing."""
+
+    names = ("left_knee", "pelvis")
+    keywords = ("waving", "clapping")
+
+    def __init__(self):
+        self.seen = []
+
+    def judge(self, points):
+        self.seen.append(points)
+        return np.zeros(4), np.array([0.7, 0.3])
+
+
+def test_judge_verdict_resamples_reorders_and_scores():
+    from e2h.control.evaluate import judge_verdict
+
+    judge = _RecordingJudge()
+    names = ("pelvis", "head", "left_knee")
+    t = np.arange(51) * 0.02                                  # 1 s at the 50 Hz policy rate
+    keypoints = np.stack([np.stack([t, t, t], 1) * (k + 1) for k in range(3)], axis=1)
+    assert judge_verdict(judge, keypoints, names, 0.02, "waving") == (1.0, 0.7)
+    assert judge_verdict(judge, keypoints, names, 0.02, "clapping") == (0.0, pytest.approx(0.3))
+    points = judge.seen[0]
+    assert points.shape == (31, 2, 3)                         # 30 fps, the judge's joint order
+    np.testing.assert_allclose(points[:, 0, 0], 3 * np.arange(31) / 30)    # left_knee = 3 t
+    np.testing.assert_allclose(points[:, 1, 0], np.arange(31) / 30)        # pelvis = t
+    assert judge_verdict(judge, keypoints[:5], names, 0.02, "waving") == (0.0, 0.0)  # too short
+    assert all(np.isnan(judge_verdict(judge, keypoints, names, 0.02, "jumping")))

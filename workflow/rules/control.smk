@@ -130,6 +130,7 @@ rule evaluate_policy:
     input:
         clips=lambda wc: [PATHS.robot_clip(c) for c in EVAL_CLIPS[wc.policy]],
         policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
+        judge=PATHS.motion_model("judge"),
     output:
         json=CONTROL_DIR / "{policy}" / "eval.json",
         table=CONTROL_DIR / "{policy}" / "eval.tsv",
@@ -151,7 +152,7 @@ rule evaluate_policy:
         "../../envs/control.yaml"
     shell:
         "e2h evaluate-policy --config-json {params.cfg} --name {wildcards.policy}"
-        " --clips {input.clips} --policy-dir {params.policy_dir} {params.flags}"
+        " --clips {input.clips} --policy-dir {params.policy_dir} --judge {input.judge} {params.flags}"
         " --out {output.json} --table {output.table} > {log} 2>&1"
 
 

@@ -69,6 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--release", action="store_true", help="policy-dir is a release: check its "
                    "manifest against the config")
     p.add_argument("--seen", action="store_true", help="the clips were used in training")
+    p.add_argument("--judge", type=Path, default=None, help="motion judge (results/motion/model/"
+                   "judge.pt): is the executed motion judged as its keyword")
     p.add_argument("--out", required=True, type=Path, help="eval.json")
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
@@ -265,9 +267,15 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
     dt = sim.sim_dt * int(settings["env"]["decimation"])
     refs = load_references(args.clips, sim, dt)
     start = time.perf_counter()
+    judge = None
+    if args.judge is not None:
+        from e2h.motion.generate import load_torch
+        from e2h.motion.judge import Judge
+
+        judge = Judge.from_state(load_torch(args.judge))
     rows = evaluate(refs, settings, spec, policy=model, disc=disc,
                     episodes=int(settings["eval"]["episodes"]), seed=seed_of(args.config, 13),
-                    randomize=bool(settings["eval"]["randomize"]))
+                    randomize=bool(settings["eval"]["randomize"]), judge=judge)
     table = per_keyword(rows)
     for row in table:
         row["clips"] = "seen" if args.seen else "held-out"
@@ -281,7 +289,8 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
         log.info("%s", {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()})
     metrics = {}
     for row in table:
-        for key in ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s"):
+        for key in ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s",
+                    "judged"):
             metrics[f"{row['controller']}.{row['keyword']}.{key}"] = row[key]
     log_run(args.config, RunKey(stage="evaluate_policy", extra=(("policy", args.name),)),
             params={"release": args.release, "seen": args.seen,

@@ -11,7 +11,13 @@ Per episode: fall, survival time, joint RMSE (rad), keypoint error (cm, world po
 relative to the root), the keypoint dynamic-time-warping distance (cm per aligned frame, so a
 policy that lags is not scored as one that does the wrong thing), action smoothness
 (mean ‖aₜ − aₜ₋₁‖), peak |τ| / effort limit, the discriminator's mean D on the executed
-transitions (when a discriminator is given). Rows are aggregated per keyword.
+transitions (when a discriminator is given), and — when a motion judge is given
+(:mod:`e2h.motion.judge`, used as is) — whether the judge classifies the executed keypoint
+trajectory (from the first frame to the end or the fall, resampled to the judge's 30 fps) as the
+clip's keyword (``judged``; an episode shorter than the judge's minimum counts as not judged as
+it), the judge's probability of that keyword (``judge_prob``), and the same verdict on the
+reference clip itself (``ref_judged``: the ceiling the judge allows). Rows are aggregated per
+keyword.
 """
 
 from __future__ import annotations
@@ -26,7 +32,30 @@ from e2h.control.reference import Reference
 from e2h.control.settings import _merge
 
 METRICS = ("fall", "survival_s", "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm",
-           "action_rate", "peak_torque_ratio", "disc_score")
+           "action_rate", "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
+
+
+def judge_verdict(judge, keypoints: np.ndarray, keypoint_names: Sequence[str], dt: float,
+                  keyword: str) -> tuple[float, float]:
+    """(1.0 if the judge's top keyword is ``keyword`` else 0.0, its probability of ``keyword``)
+    for world keypoints (T, K, 3) m sampled every ``dt`` s, in ``keypoint_names`` order; an
+    episode too short for the judge gives (0.0, 0.0), a keyword the judge does not know NaNs."""
+    from e2h.motion.judge import FPS, MIN_FRAMES
+
+    if keyword not in judge.keywords:
+        return float("nan"), float("nan")
+    index = {n: k for k, n in enumerate(keypoint_names)}
+    points = np.asarray(keypoints, float)[:, [index[n] for n in judge.names]]
+    t_in = np.arange(len(points)) * dt
+    t_out = np.arange(int(np.floor(t_in[-1] * FPS + 1e-9)) + 1) / FPS
+    if len(t_out) < MIN_FRAMES:
+        return 0.0, 0.0
+    flat = points.reshape(len(points), -1)
+    points = np.stack([np.interp(t_out, t_in, flat[:, k]) for k in range(flat.shape[1])],
+                      axis=1).reshape(len(t_out), len(judge.names), 3)
+    _, probs = judge.judge(points)
+    k = judge.keywords.index(keyword)
+    return float(int(np.argmax(probs)) == k), float(probs[k])
 
 
 def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
@@ -51,11 +80,12 @@ def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 
 def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: int,
-                disc=None) -> dict[str, Any]:
+                disc=None, judge=None) -> dict[str, Any]:
     obs, _ = env.reset(seed=seed, options={"clip": clip, "frame": 0, "init_noise": 0.0})
     ref: Reference = env.ref
     joint_err, kp_err, kp_local, actions, peak, amp = [], [], [], [], 0.0, []
     kps_local = []
+    kps_world = [env.data.site_xpos[env.robot.keypoint_sites].copy()]
     fell = False
     steps = 0
     while True:
@@ -73,6 +103,7 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
         peak = max(peak, float(np.max(np.abs(info["torque"]) / env.effort)))
         amp.append(info["amp_obs"])
         kps_local.append(keypoints - data.qpos[0:3])
+        kps_world.append(keypoints.copy())
         if terminated or truncated:
             fell = bool(terminated)
             break
@@ -84,6 +115,12 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
 
         with torch.no_grad():
             disc_score = float(disc(torch.as_tensor(np.asarray(amp), dtype=torch.float32)).mean())
+    judged = judge_prob = ref_judged = float("nan")
+    if judge is not None:
+        names = env.robot.keypoint_names
+        judged, judge_prob = judge_verdict(judge, np.asarray(kps_world), names, env.dt,
+                                           ref.keyword)
+        ref_judged, _ = judge_verdict(judge, ref.keypoints, names, env.dt, ref.keyword)
     return {
         "clip": ref.name, "keyword": ref.keyword, "fall": float(fell),
         "survival_s": steps * env.dt, "clip_s": ref.duration,
@@ -94,13 +131,15 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
         "action_rate": float(np.mean(np.linalg.norm(np.diff(acts, axis=0), axis=1)))
         if len(acts) > 1 else 0.0,
         "peak_torque_ratio": peak, "disc_score": disc_score,
+        "judged": judged, "judge_prob": judge_prob, "ref_judged": ref_judged,
     }
 
 
 def evaluate(references: Sequence[Reference], settings: Mapping[str, Any], spec, *,
              policy=None, disc=None, episodes: int = 2, seed: int = 0,
-             randomize: bool = True) -> list[dict[str, Any]]:
-    """Rows (one per controller × clip × episode) for the open-loop baseline and the policy."""
+             randomize: bool = True, judge=None) -> list[dict[str, Any]]:
+    """Rows (one per controller × clip × episode) for the open-loop baseline and the policy;
+    ``judge``: an :class:`e2h.motion.judge.Judge` for the keyword verdicts (None → NaN)."""
     rows = []
     baseline_settings = _merge(settings, {"env": {"action_mode": "residual"}})
     baseline = TienKungEnv(references=references, settings=baseline_settings, spec=spec,
@@ -119,7 +158,7 @@ def evaluate(references: Sequence[Reference], settings: Mapping[str, Any], spec,
         for c in range(len(references)):
             for e in range(int(episodes)):
                 row = run_episode(env, act, c, seed + 1000 * c + e,
-                                  disc=disc if name == "policy" else None)
+                                  disc=disc if name == "policy" else None, judge=judge)
                 rows.append({"controller": name, "episode": e} | row)
         env.close()
     return rows
@@ -144,4 +183,4 @@ def per_keyword(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 
 TABLE_COLUMNS = ("controller", "keyword", "episodes", "fall_rate", "survival_s",
                  "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm", "action_rate",
-                 "peak_torque_ratio", "disc_score")
+                 "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
