@@ -11,7 +11,9 @@
 
     ./e2h-env python bench/env_throughput.py --clips results/motion/robot/walking_00.npz ...
 
-Rates are per second of this process's CPU time (``time.process_time``), so they do not depend on
+Env and raw physics are measured in ``--rounds`` interleaved rounds; the ratio printed is the
+median of the per-round ratios. Rates are per second of this process's CPU time
+(``time.process_time``), so they do not depend on
 how much of a shared, loaded machine the run gets (under ``nice -n 19`` beside busy jobs, wall
 time measures the scheduler, not the code); wall-time rates are printed beside them. The
 SubprocVecEnv rate is wall time only (its work happens in child processes).
@@ -68,6 +70,9 @@ def main() -> None:
     parser.add_argument("--clips", nargs="*", default=[])
     parser.add_argument("--steps", type=int, default=3000)
     parser.add_argument("--train-steps", type=int, default=4096)
+    parser.add_argument("--rounds", type=int, default=5, help="interleaved raw/env rounds")
+    parser.add_argument("--env-only", action="store_true", help="skip the VecEnv and training "
+                        "measurements")
     args = parser.parse_args()
     torch.set_num_threads(1)
 
@@ -82,14 +87,26 @@ def main() -> None:
     env = TienKungEnv(clip_paths=args.clips or None, settings=settings, random_start=False)
     model = env.model
     qpos0 = env.references[0].qpos[0]
-    raw = raw_physics(model, qpos0, env.decimation, args.steps)
-    stepped = env_steps(env, args.steps)
+    # interleaved rounds (raw, env, raw, env, ...): on a shared machine the load changes over
+    # seconds, so each round's ratio compares two measurements taken back to back
+    raws, envs = [], []
+    for _ in range(args.rounds):
+        raws.append(raw_physics(model, qpos0, env.decimation, args.steps))
+        envs.append(env_steps(env, args.steps))
+    ratios = [r.cpu / e.cpu for r, e in zip(raws, envs, strict=True)]
+    raw_cpu = float(np.median([r.cpu for r in raws]))
+    env_cpu = float(np.median([e.cpu for e in envs]))
     result = {"sim_dt": model.opt.timestep, "decimation": env.decimation,
-              "raw_mj_step_policy_steps_per_cpu_s": args.steps / raw.cpu,
-              "env_steps_per_cpu_s": args.steps / stepped.cpu,
-              "env_fraction_of_raw": raw.cpu / stepped.cpu,
-              "raw_wall_steps_per_s": args.steps / raw.wall,
-              "env_wall_steps_per_s": args.steps / stepped.wall}
+              "rounds": args.rounds, "steps_per_round": args.steps,
+              "raw_mj_step_policy_steps_per_cpu_s": args.steps / raw_cpu,
+              "env_steps_per_cpu_s": args.steps / env_cpu,
+              "env_fraction_of_raw": float(np.median(ratios)),
+              "env_fraction_of_raw_per_round": [round(r, 3) for r in ratios],
+              "raw_wall_steps_per_s": args.steps / float(np.median([r.wall for r in raws])),
+              "env_wall_steps_per_s": args.steps / float(np.median([e.wall for e in envs]))}
+    if args.env_only:
+        print(json.dumps(result, indent=2))
+        return
     for kind in ("dummy", "subproc"):
         venv = make_vec_env(env.references, settings, spec, 2, seed=0, kind=kind)
         venv.reset()

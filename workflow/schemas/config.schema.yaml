@@ -685,7 +685,7 @@ properties:
         type: string
         enum: [train, release]
         default: train
-      release_dir: {description: "Folder of release checkpoints; null → <resources_dir>/policies.", type: [string, "null"], default: null}
+      release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
         description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).
         type: [array, "null"]

@@ -83,6 +83,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out-dir", required=True, type=Path, help="resources/policies/{policy}")
     p.add_argument("--command", required=True, dest="train_command",
                    help="the command that trained it (recorded in the manifest)")
+    p.add_argument("--commit", default=None, help="the commit that trained it (default: the "
+                   "checkout's HEAD)")
     p.set_defaults(func=run_release_policy)
 
     p = subparsers.add_parser("render-policy", help="offscreen render of a policy on one clip "
@@ -355,7 +357,7 @@ def run_release_policy(args: argparse.Namespace) -> int:
     if "table" not in evaluation:
         raise E2HInputError(args.eval, "table", "missing")
     manifest = {"robot": train["robot"], "obs_spec": train["obs_spec"],
-                "command": args.train_command, "commit": git_commit(),
+                "command": args.train_command, "commit": args.commit or git_commit(),
                 "config_hash": config_hash(args.config), "timesteps": train["timesteps"],
                 "clips": train["clips"], "eval": evaluation["table"],
                 "obs_normalized": bool(train.get("obs_normalized", False)),

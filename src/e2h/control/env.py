@@ -61,7 +61,8 @@ OBS_VERSION = "tienkung-track-v1"   # bump when the observation layout changes (
 class _RefArrays:
     """One reference's rows as contiguous arrays (T frames): joint angles (T, n) and velocities
     (T, n), root position (T, 3) m, quaternion (T, 4) wxyz, base up axis (T, 3) in the world,
-    keypoints relative to the root (T, K, 3) m, the static observation rows and headings (rad)."""
+    keypoints relative to the root (T, K, 3) m, the static observation rows and headings (rad),
+    and the per-frame observation template."""
 
     ref: Reference
     n: int
@@ -71,8 +72,11 @@ class _RefArrays:
     quat: np.ndarray
     up: np.ndarray
     kp_local: np.ndarray
+    kp_flat: np.ndarray     # (T, 3K) kp_local flattened
     static: np.ndarray
     yaw: np.ndarray
+    block: np.ndarray       # (T, n + 12) the reference part of an observation row, robot-
+                            # relative columns (root position, heading sin/cos) left zero
 
 
 def stand_reference(robot: SimRobot, dt: float, seconds: float = 4.0) -> Reference:
@@ -198,6 +202,18 @@ class TienKungEnv(gym.Env):
         self._weights = [(k, float(self.reward_cfg["weights"].get(k, 0.0))) for k in R.TERMS]
         self._action_scale = float(env["action_scale"])
         self._horizon = np.asarray(self.horizon, dtype=int)
+        # views into MjData (its buffers live as long as it does; mj_resetData keeps them)
+        d = self.data
+        self._qpos, self._qvel, self._ctrl_all = d.qpos, d.qvel, d.ctrl
+        self._ctrl = d.ctrl[self._act] if isinstance(self._act, slice) else _IndexedView(
+            d.ctrl, self._act)
+        self._force, self._site_xpos = d.actuator_force, d.site_xpos
+        self._root_pos, self._root_quat = d.qpos[0:3], d.qpos[3:7]
+        self._v_lin, self._v_ang = d.qvel[0:3], d.qvel[3:6]
+        self._rot = d.xmat[self.robot.root_body].reshape(3, 3)
+        self._root_xpos = d.xpos[self.robot.root_body]
+        self._ee_sites = self.robot.ee_sites
+        self._amp_ee_end = 2 * n + 3 * len(self.robot.ee_sites)
         self._obs = np.zeros(obs_dim)
         self._obs_ref = self._obs[14 + 3 * n:].reshape(len(self.horizon), n + 12)
 
@@ -248,11 +264,10 @@ class TienKungEnv(gym.Env):
         return self._observation(), {"clip": self.ref.name, "frame": start}
 
     def step(self, action):
-        action = np.asarray(action, dtype=float).clip(-1.0, 1.0)
-        data, robot = self.data, self.robot
+        action = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        data = self.data
         c = self._arrays(self.ref)
-        target = self._targets(action)
-        data.ctrl[self._act] = target
+        self._ctrl[:] = self._targets(action)
         if self.randomize and self.push_every and self.steps and self.steps % self.push_every == 0:
             kick = self.np_random.uniform(-1, 1, 2) * float(self.rand_cfg["push_velocity"])
             data.qvel[0:2] += kick
@@ -260,39 +275,39 @@ class TienKungEnv(gym.Env):
         mujoco.mj_kinematics(self.model, data)
         self.t = t = min(self.t + 1, c.n - 1)
         self.steps += 1
-        qpos, qvel = data.qpos, data.qvel
+        qpos, qvel = self._qpos, self._qvel
         q = qpos[self._jq]
         qd = qvel[self._jd].copy()
         qdd = (qd - self.prev_qd) / self.dt
-        torque = data.actuator_force[self._act].copy()
-        root = qpos[0:3]
-        quat = qpos[3:7]
+        torque = self._force[self._act].copy()
+        root = self._root_pos
+        rot = self._rot
         # tracking terms (rewards.tracking_terms, on the cached reference rows)
         sc = self._scales
         dq = q - c.q[t]
         dqd = qd - c.qd[t]
-        kp = ((data.site_xpos[self._kp_sites] - root) - c.kp_local[t]).ravel()
+        kp = (self._site_xpos[self._kp_sites] - root).ravel() - c.kp_flat[t]
         droot = root - c.root[t]
-        angle = 2.0 * math.acos(min(1.0, abs(float(quat @ c.quat[t]))))
-        terms = {
-            "joint_pos": math.exp(-sc["joint_pos"] * float(dq @ dq)),
-            "joint_vel": math.exp(-sc["joint_vel"] * float(dqd @ dqd)),
-            "keypoints": math.exp(-sc["keypoints"] * float(kp @ kp) / self._n_kp),
-            "root": math.exp(-sc["root"] * (float(droot @ droot) + 0.1 * angle ** 2)),
-        }
-        # regularisers (rewards.regulariser_terms)
+        angle = 2.0 * math.acos(min(1.0, abs(self._root_quat @ c.quat[t])))
         da = action - self.prev_action
         tau = torque / self.effort
-        terms["action_rate"] = math.exp(-sc["action_rate"] * math.sqrt(float(da @ da)))
-        terms["joint_vel_reg"] = math.exp(-sc["joint_vel_reg"] * float(qd @ qd))
-        terms["joint_acc"] = math.exp(-sc["joint_acc"] * float(qdd @ qdd))
-        terms["torque"] = math.exp(-sc["torque"] * math.sqrt(float(tau @ tau)))
+        terms = {
+            "joint_pos": math.exp(-sc["joint_pos"] * (dq @ dq)),
+            "joint_vel": math.exp(-sc["joint_vel"] * (dqd @ dqd)),
+            "keypoints": math.exp(-sc["keypoints"] * (kp @ kp) / self._n_kp),
+            "root": math.exp(-sc["root"] * ((droot @ droot) + 0.1 * angle ** 2)),
+            # regularisers (rewards.regulariser_terms)
+            "action_rate": math.exp(-sc["action_rate"] * math.sqrt(da @ da)),
+            "joint_vel_reg": math.exp(-sc["joint_vel_reg"] * (qd @ qd)),
+            "joint_acc": math.exp(-sc["joint_acc"] * (qdd @ qdd)),
+            "torque": math.exp(-sc["torque"] * math.sqrt(tau @ tau)),
+        }
         reward = float(sum(w * terms[k] for k, w in self._weights))
-        self.contacts, other_contact = foot_contacts(data, robot)
-        rot = data.xmat[self._root_body].reshape(3, 3)
+        self.contacts, other_contact = foot_contacts(data, self.robot)
         fell = self._fell(rot, c, t, other_contact)
         truncated = bool(not fell and (t >= c.n - 1 or self.steps >= self.max_steps))
-        amp_now = amp_state(data, robot, rot)
+        lin = rot.T @ self._v_lin                  # base-frame root velocity, used three times
+        amp_now = self._amp(q, qd, lin)
         info = {
             "amp_obs": np.concatenate([self.amp_prev, amp_now]),
             "terms": terms, "torque": torque, "clip": self.ref.name, "frame": t, "fell": fell,
@@ -301,13 +316,26 @@ class TienKungEnv(gym.Env):
         self.prev_action = action
         self.prev_qd = qd
         self.vel_idx = (self.vel_idx + 1) % len(self.vel_hist)
-        self.vel_hist[self.vel_idx] = rot.T @ qvel[0:3]
-        return self._observation(rot), reward, fell, truncated, info
+        self.vel_hist[self.vel_idx] = lin
+        return self._observation(rot, lin, q, qd), reward, fell, truncated, info
+
+    def _amp(self, q: np.ndarray, qd: np.ndarray, lin: np.ndarray) -> np.ndarray:
+        """:func:`e2h.control.robot.amp_state` from the quantities the step has already."""
+        n, e, rot = self.robot.n_joints, self._amp_ee_end, self._rot
+        out = np.empty(self.amp_dim, dtype=np.float32)
+        out[0:n] = q
+        out[n:2 * n] = qd
+        out[2 * n:e] = ((self._site_xpos[self._ee_sites] - self._root_xpos) @ rot).ravel()
+        out[e:e + 3] = lin
+        out[e + 3:e + 6] = self._v_ang
+        out[e + 6] = self._root_xpos[2]
+        out[e + 7:e + 10] = -rot[2]           # R^T (0, 0, -1)
+        return out
 
     def _fell(self, rot: np.ndarray, c: _RefArrays, t: int, other_contact: bool) -> bool:
         """:func:`is_fall` on the cached reference rows (the same tests, same thresholds)."""
         qpos, cfg = self.data.qpos, self.cfg
-        tilt = np.degrees(np.arccos(np.clip(rot[:, 2] @ c.up[t], -1.0, 1.0)))
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(rot[:, 2] @ c.up[t])))))
         ref_z = float(c.root[t, 2])
         floor = min(float(cfg["fall_height_m"]), ref_z - 0.25)
         low_reference = ref_z < cfg["fall_height_m"]
@@ -343,35 +371,39 @@ class TienKungEnv(gym.Env):
             target = lo + 0.5 * (action + 1.0) * (hi - lo)
         return np.minimum(np.maximum(target, lo), hi)
 
-    def _observation(self, rot: np.ndarray | None = None) -> np.ndarray:
+    def _observation(self, rot: np.ndarray | None = None, lin: np.ndarray | None = None,
+                     q: np.ndarray | None = None, qd: np.ndarray | None = None) -> np.ndarray:
+        """The observation (float32, see the module docstring); the step passes the root
+        rotation, base-frame velocity and joint positions/velocities it has computed."""
         data, robot = self.data, self.robot
         if rot is None:
             rot = root_rotation(data, robot)
+        if lin is None:
+            lin = rot.T @ data.qvel[0:3]
+        if q is None:
+            q, qd = data.qpos[self._jq], data.qvel[self._jd]
         c = self._arrays(self.ref)
         yaw = math.atan2(rot[1, 0], rot[0, 0])
         cy, sy = math.cos(yaw), math.sin(yaw)
         obs, n = self._obs, robot.n_joints
-        qvel = data.qvel
-        obs[0:3] = rot.T @ qvel[0:3]
+        obs[0:3] = lin
         obs[3:6] = self.vel_hist.sum(axis=0) / len(self.vel_hist)
-        obs[6:9] = qvel[3:6]
+        obs[6:9] = self._v_ang
         obs[9:12] = -rot[2]                       # R^T (0, 0, -1)
-        obs[12:12 + n] = data.qpos[self._jq] - self.default_pose
-        obs[12 + n:12 + 2 * n] = 0.1 * qvel[self._jd]
+        obs[12:12 + n] = q - self.default_pose
+        obs[12 + n:12 + 2 * n] = 0.1 * qd
         obs[12 + 2 * n:14 + 2 * n] = self.contacts
         obs[14 + 2 * n:14 + 3 * n] = self.prev_action
         ks = np.minimum(self.t + self._horizon, c.n - 1)
-        rel = c.root[ks] - data.qpos[0:3]                               # (H, 3) world
+        rel = c.root[ks] - self._root_pos                               # (H, 3) world
         block = self._obs_ref                                            # (H, n + 12) view
-        block[:, :n] = c.static[ks, :n]                                  # joints
+        block[:] = c.block[ks]           # joints, gravity, velocity, height (zeros elsewhere)
         block[:, n] = cy * rel[:, 0] + sy * rel[:, 1]                    # root, heading frame
         block[:, n + 1] = -sy * rel[:, 0] + cy * rel[:, 1]
         block[:, n + 2] = rel[:, 2]
-        block[:, n + 3:n + 6] = c.static[ks, n:n + 3]                    # gravity
         dyaw = c.yaw[ks] - yaw
         block[:, n + 6] = np.sin(dyaw)
         block[:, n + 7] = np.cos(dyaw)
-        block[:, n + 8:] = c.static[ks, n + 3:]                          # velocity, height
         out = obs.astype(np.float32)
         if self.randomize and self.rand_cfg["obs_noise"]:
             out += self.np_random.normal(0, float(self.rand_cfg["obs_noise"]),
@@ -388,13 +420,20 @@ class TienKungEnv(gym.Env):
         for k in range(ref.n_frames):
             mujoco.mju_quat2Mat(rot[k], ref.qpos[k, 3:7])
         root = np.ascontiguousarray(ref.qpos[:, 0:3])
+        n = self.robot.n_joints
+        block = np.zeros((ref.n_frames, n + 12))
+        block[:, :n] = static[:, :n]
+        block[:, n + 3:n + 6] = static[:, n:n + 3]
+        block[:, n + 8:] = static[:, n + 3:]
         cached = _RefArrays(
             ref=ref, n=ref.n_frames, q=np.ascontiguousarray(ref.qpos[:, self.robot.joint_qpos]),
             qd=np.ascontiguousarray(ref.qvel[:, self.robot.joint_dof]), root=root,
             quat=np.ascontiguousarray(ref.qpos[:, 3:7]),
             up=np.ascontiguousarray(rot.reshape(-1, 3, 3)[:, :, 2]),
             kp_local=np.ascontiguousarray(ref.keypoints - root[:, None, :]),
-            static=static, yaw=yaw)
+            kp_flat=np.ascontiguousarray(ref.keypoints - root[:, None, :]).reshape(
+                ref.n_frames, -1),
+            static=static, yaw=yaw, block=block)
         self._arrays_cache[id(ref)] = cached
         return cached
 
@@ -432,6 +471,16 @@ class TienKungEnv(gym.Env):
         m.actuator_gainprm[:, 0] = nom["gainprm"] * kp
         m.actuator_biasprm[:, 1] = nom["biasprm"] * kp
         self.effort = np.abs(m.actuator_forcerange[self.robot.actuator_ids]).max(axis=1)
+
+
+class _IndexedView:
+    """``view[:] = x`` writes ``x`` into ``array[index]`` (a fancy index has no numpy view)."""
+
+    def __init__(self, array: np.ndarray, index: np.ndarray):
+        self.array, self.index = array, index
+
+    def __setitem__(self, key, value) -> None:
+        self.array[self.index] = value
 
 
 def _as_index(idx: np.ndarray) -> slice | np.ndarray:

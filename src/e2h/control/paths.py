@@ -26,10 +26,14 @@ def control_dir(config: Mapping[str, Any]) -> Path:
 
 
 def release_dir(config: Mapping[str, Any]) -> Path:
+    """``control.release_dir``, or the release checkpoints committed with the code
+    (``<repository>/resources/policies``, whatever the working directory of the run)."""
     settings = control_settings(config)
     if settings["release_dir"]:
         return Path(settings["release_dir"])
-    return Path(config.get("resources_dir", "resources")) / "policies"
+    from e2h.config import REPO_ROOT
+
+    return REPO_ROOT / "resources" / "policies"
 
 
 def control_keywords(config: Mapping[str, Any]) -> list[str]:
