@@ -189,3 +189,17 @@ def test_judge_verdict_resamples_reorders_and_scores():
     np.testing.assert_allclose(points[:, 1, 0], np.arange(31) / 30)        # pelvis = t
     assert judge_verdict(judge, keypoints[:5], names, 0.02, "waving") == (0.0, 0.0)  # too short
     assert all(np.isnan(judge_verdict(judge, keypoints, names, 0.02, "jumping")))
+
+
+def test_full_preset_is_the_default_data_with_the_full_control_budget():
+    from e2h.config import load_config
+
+    default = load_config(overrides={"preset": "default"})
+    full = load_config(overrides={"preset": "full"})
+    assert {k: v for k, v in full.items() if k not in ("control", "preset")} == {
+        k: v for k, v in default.items() if k not in ("control", "preset")}
+    ppo = full["control"]["ppo"]
+    assert ppo["max_wall_s"] and ppo["checkpoint_every"] and ppo["normalize_obs"]
+    assert ppo["total_timesteps"] > 50 * default["control"]["ppo"]["total_timesteps"]
+    # the observation/action spec a release is checked against is the same in both
+    assert full["control"]["env"] == default["control"]["env"]
