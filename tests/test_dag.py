@@ -28,12 +28,15 @@ def test_default_dag(tmp_path):
     assert counts["decode"] == 3 * 2
     # motion: 24 words x 2 clips, imported and retargeted in batches of motion.batch_size (16)
     assert _batches(counts, "retarget_b") == _batches(counts, "import_motion_b") == 3
-    # control: one physics check, one feasibility job, one multi-keyword policy trained and
-    # evaluated, one render per 6-word keyword
-    assert {k: counts[k] for k in ("check_references", "feasible_references", "train_policy",
-                                   "evaluate_policy", "render_policy")} == {
-        "check_references": 1, "feasible_references": 1, "train_policy": 1,
+    # control: one physics check, one feasibility job, the committed multi-keyword release
+    # re-evaluated (control.policy: release), one render per 6-word keyword; nothing trained
+    assert {k: counts.get(k, 0) for k in ("check_references", "feasible_references",
+                                          "train_policy", "evaluate_policy",
+                                          "render_policy")} == {
+        "check_references": 1, "feasible_references": 1, "train_policy": 0,
         "evaluate_policy": 1, "render_policy": 6}
+    trained = rule_counts(dry_run_jobs(tmp_path, {"control": {"policy": "train"}}))
+    assert trained["train_policy"] == 1 and trained["evaluate_policy"] == 1
     # motion generation: one training set, three models, one generation job, one evaluation
     for rule in ("motion_training_set", "train_motion_tokenizer", "train_motion_lm",
                  "train_motion_judge", "generate_motion", "evaluate_motion_generation"):
@@ -104,12 +107,13 @@ def test_bad_config_fails_at_dag_build(tmp_path):
 
 
 def test_control_per_keyword_and_missing_release(tmp_path):
-    counts = rule_counts(dry_run_jobs(tmp_path, {"preset": "tiny",
-                                                 "control": {"per_keyword": True}}))
+    counts = rule_counts(dry_run_jobs(tmp_path, {"preset": "tiny", "control": {
+        "per_keyword": True, "policy": "train"}}))
     assert counts["train_policy"] == 6 and counts["evaluate_policy"] == 6
     assert counts["render_policy"] == 6
     with pytest.raises(WorkflowError, match=r"config key control\.keywords: no robot clip"):
-        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"keywords": ["waving"]}})
+        dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"keywords": ["waving"],
+                                                              "policy": "train"}})
     with pytest.raises(WorkflowError, match=r"config key control\.policy: release"):
         dry_run_jobs(tmp_path, {"preset": "tiny", "control": {"policy": "release",
                                                               "release_dir": str(tmp_path)}})

@@ -679,12 +679,13 @@ properties:
     properties:
       policy:
         description: >
-          train → the DAG trains the policies (rule train_policy); release → it evaluates the
-          release checkpoints in release_dir/{policy}/ (policy.zip + manifest.json), refused when
-          their robot or observation spec does not match this config.
+          release (default) → the DAG re-evaluates and renders the release checkpoints in
+          release_dir/{policy}/ (policy.zip + obs_norm.npz + manifest.json, trained by the `full`
+          preset), refused when their robot or observation spec does not match this config;
+          train → it trains the policies itself (rule train_policy, the preset's budget).
         type: string
         enum: [train, release]
-        default: train
+        default: release
       release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
         description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).

@@ -8,7 +8,7 @@ from collections.abc import Mapping
 from typing import Any
 
 DEFAULTS: dict[str, Any] = {
-    "policy": "train",
+    "policy": "release",
     "release_dir": None,
     "keywords": None,
     "per_keyword": False,
