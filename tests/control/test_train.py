@@ -203,3 +203,26 @@ def test_full_preset_is_the_default_data_with_the_full_control_budget():
     assert ppo["total_timesteps"] > 50 * default["control"]["ppo"]["total_timesteps"]
     # the observation/action spec a release is checked against is the same in both
     assert full["control"]["env"] == default["control"]["env"]
+
+
+def test_committed_release_matches_the_default_config_and_needs_its_obs_statistics(tmp_path):
+    """The release the default DAG evaluates loads for the default config (same robot and
+    observation spec) and acts on raw observations; without its obs_norm.npz it is refused."""
+    import shutil
+
+    from e2h.config import REPO_ROOT, load_config
+
+    release = REPO_ROOT / "resources" / "policies" / "multi"
+    config = load_config(overrides={"preset": "default"})
+    policy, disc, manifest = load_policy(release, config, release=True)
+    assert manifest["obs_normalized"] and disc is not None and policy.norm is not None
+    env = TienKungEnv()
+    obs, _ = env.reset(seed=0)
+    for _ in range(5):
+        obs, *_ = env.step(policy.predict(obs, deterministic=True)[0])
+    copy = tmp_path / "multi"
+    copy.mkdir()
+    for name in ("manifest.json", "policy.zip"):
+        shutil.copy2(release / name, copy / name)
+    with pytest.raises(E2HInputError, match=r"manifest\.json: obs_normalized: .*obs_norm\.npz"):
+        load_policy(copy, config, release=True)
