@@ -9,7 +9,7 @@ properties:
   preset:
     description: Data-size and budget preset (workflow/presets/NAME.yaml) put under this config.
     type: string
-    enum: [tiny, default, paper]
+    enum: [tiny, default, full, paper]
     default: default
   seed:
     description: Root seed of every random choice (data synthesis, splits, model init).
@@ -683,13 +683,14 @@ properties:
     properties:
       policy:
         description: >
-          train → the DAG trains the policies (rule train_policy); release → it evaluates the
-          release checkpoints in release_dir/{policy}/ (policy.zip + manifest.json), refused when
-          their robot or observation spec does not match this config.
+          release (default) → the DAG re-evaluates and renders the release checkpoints in
+          release_dir/{policy}/ (policy.zip + obs_norm.npz + manifest.json, trained by the `full`
+          preset), refused when their robot or observation spec does not match this config;
+          train → it trains the policies itself (rule train_policy, the preset's budget).
         type: string
         enum: [train, release]
-        default: train
-      release_dir: {description: "Folder of release checkpoints; null → <resources_dir>/policies.", type: [string, "null"], default: null}
+        default: release
+      release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
         description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).
         type: [array, "null"]
@@ -784,6 +785,10 @@ properties:
             items: {type: integer, minimum: 1}
             default: [256, 256]
           log_std_init: {description: "Initial log std of the Gaussian policy.", type: number, default: -1.5}
+          normalize_obs: {description: "Standardise the policy's observations with running statistics (SB3 VecNormalize, observations only, clipped to ±10); saved beside the policy as obs_norm.npz and applied at evaluation.", type: boolean, default: true}
+          checkpoint_every: {description: "Write {policy}/checkpoint/ (policy, obs statistics, discriminator, curve) every this many env steps; 0 → never.", type: integer, minimum: 0, default: 0}
+          max_wall_s: {description: "Stop training after this many wall-clock seconds (the summary records it); null → no limit.", type: [number, "null"], exclusiveMinimum: 0, default: null}
+          resume: {description: "train_policy continues from {policy}/checkpoint/ when one is there (a run that was stopped); total_timesteps counts the whole run.", type: boolean, default: false}
       randomization:
         description: Sim-to-real hygiene (on in the paper preset).
         type: object

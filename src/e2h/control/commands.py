@@ -54,7 +54,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="feasible references (expert data of the discriminator)")
     p.add_argument("--out-dir", required=True, type=Path)
     p.add_argument("--timesteps", type=int, default=None, help="override ppo.total_timesteps")
-    p.add_argument("--resume", action="store_true", help="continue from out-dir/policy.zip")
+    p.add_argument("--resume", action="store_true", help="continue from out-dir/checkpoint/ "
+                   "(as control.ppo.resume: true)")
     p.set_defaults(func=run_train_policy)
 
     p = subparsers.add_parser("evaluate-policy", help="eval table per keyword: policy vs the "
@@ -68,6 +69,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--release", action="store_true", help="policy-dir is a release: check its "
                    "manifest against the config")
     p.add_argument("--seen", action="store_true", help="the clips were used in training")
+    p.add_argument("--judge", type=Path, default=None, help="motion judge (results/motion/model/"
+                   "judge.pt): is the executed motion judged as its keyword")
     p.add_argument("--out", required=True, type=Path, help="eval.json")
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
@@ -80,6 +83,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out-dir", required=True, type=Path, help="resources/policies/{policy}")
     p.add_argument("--command", required=True, dest="train_command",
                    help="the command that trained it (recorded in the manifest)")
+    p.add_argument("--commit", default=None, help="the commit that trained it (default: the "
+                   "checkout's HEAD)")
     p.set_defaults(func=run_release_policy)
 
     p = subparsers.add_parser("render-policy", help="offscreen render of a policy on one clip "
@@ -173,10 +178,13 @@ def run_feasible_references(args: argparse.Namespace) -> int:
 
 
 def run_train_policy(args: argparse.Namespace) -> int:
+    from e2h.control.settings import control_settings
     from e2h.control.train import train_policy
     from e2h.tracking import RunKey, log_run
 
-    resume = args.out_dir / "policy.zip" if args.resume else None
+    # continue a stopped run from its checkpoint (absent → a fresh run)
+    resume = (args.out_dir / "checkpoint" if args.resume
+              or control_settings(args.config)["ppo"]["resume"] else None)
     summary = train_policy(args.config, args.clips, args.expert, args.out_dir,
                            total_timesteps=args.timesteps, resume_from=resume)
     log.info("%s: %d steps in %.0f s (%.0f steps/s), final success %s", args.name,
@@ -198,7 +206,9 @@ def run_train_policy(args: argparse.Namespace) -> int:
 
 
 def load_policy(policy_dir: Path, config, release: bool):
-    """(SB3 model, discriminator or None, manifest or train.json) of a policy folder."""
+    """(policy, discriminator or None, manifest or train.json) of a policy folder; the policy is
+    the SB3 model behind :class:`e2h.control.train.NormalizedPolicy` (``obs_norm.npz`` applied
+    when the folder has one), so ``predict`` takes raw env observations."""
     import torch
     from stable_baselines3 import PPO
 
@@ -221,7 +231,18 @@ def load_policy(policy_dir: Path, config, release: bool):
     zip_path = policy_dir / "policy.zip"
     if not zip_path.is_file():
         raise E2HInputError(zip_path, "<file>", "policy checkpoint does not exist")
-    model = PPO.load(str(zip_path), device="cpu")
+    from e2h.control.train import NormalizedPolicy, load_obs_norm
+
+    norm_path = policy_dir / "obs_norm.npz"
+    if info.get("obs_normalized") and not norm_path.is_file():
+        where = policy_dir / ("manifest.json" if release else "train.json")
+        raise E2HInputError(where, "obs_normalized", f"the policy was trained on normalised "
+                            f"observations, but {norm_path} (their statistics) is missing")
+    norm = load_obs_norm(norm_path) if norm_path.is_file() else None
+    model = NormalizedPolicy(PPO.load(str(zip_path), device="cpu"), norm)
+    if norm is not None and norm["mean"].shape != model.observation_space.shape:
+        raise E2HInputError(norm_path, "mean", f"shape {norm['mean'].shape}, the policy's "
+                                               f"observation is {model.observation_space.shape}")
     disc = None
     disc_path = policy_dir / "discriminator.pt"
     if disc_path.is_file():
@@ -248,9 +269,15 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
     dt = sim.sim_dt * int(settings["env"]["decimation"])
     refs = load_references(args.clips, sim, dt)
     start = time.perf_counter()
+    judge = None
+    if args.judge is not None:
+        from e2h.motion.generate import load_torch
+        from e2h.motion.judge import Judge
+
+        judge = Judge.from_state(load_torch(args.judge))
     rows = evaluate(refs, settings, spec, policy=model, disc=disc,
                     episodes=int(settings["eval"]["episodes"]), seed=seed_of(args.config, 13),
-                    randomize=bool(settings["eval"]["randomize"]))
+                    randomize=bool(settings["eval"]["randomize"]), judge=judge)
     table = per_keyword(rows)
     for row in table:
         row["clips"] = "seen" if args.seen else "held-out"
@@ -264,7 +291,8 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
         log.info("%s", {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()})
     metrics = {}
     for row in table:
-        for key in ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s"):
+        for key in ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s",
+                    "judged"):
             metrics[f"{row['controller']}.{row['keyword']}.{key}"] = row[key]
     log_run(args.config, RunKey(stage="evaluate_policy", extra=(("policy", args.name),)),
             params={"release": args.release, "seen": args.seen,
@@ -329,12 +357,15 @@ def run_release_policy(args: argparse.Namespace) -> int:
     if "table" not in evaluation:
         raise E2HInputError(args.eval, "table", "missing")
     manifest = {"robot": train["robot"], "obs_spec": train["obs_spec"],
-                "command": args.train_command, "commit": git_commit(),
+                "command": args.train_command, "commit": args.commit or git_commit(),
                 "config_hash": config_hash(args.config), "timesteps": train["timesteps"],
                 "clips": train["clips"], "eval": evaluation["table"],
+                "obs_normalized": bool(train.get("obs_normalized", False)),
+                "wall_s": train.get("wall_s"), "steps_per_s": train.get("steps_per_s"),
+                "stopped_at_wall_budget": train.get("stopped_at_wall_budget"),
                 "eval_clips_seen_in_training": evaluation.get("clips_seen_in_training")}
     with atomic_dir(args.out_dir) as tmp:
-        for name in ("policy.zip", "discriminator.pt"):
+        for name in ("policy.zip", "obs_norm.npz", "discriminator.pt"):
             if (args.policy_dir / name).is_file():
                 shutil.copy2(args.policy_dir / name, tmp / name)
         write_json(tmp / "manifest.json", manifest)
