@@ -72,7 +72,8 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
         "retarget_summary", "motion_training_set", "train_motion_tokenizer", "train_motion_lm",
         "train_motion_judge", "generate_motion", "evaluate_motion_generation",
         "check_references", "feasible_references", "train_policy", "evaluate_policy",
-        "execute_motions", "closed_loop_summary", "summary_report", "all")}
+        "execute_motions", "closed_loop_summary", "summary_report", "motion_generation_report",
+        "all")}
     assert (subjects, runs, clips, batches) == (10, 24, 192, 12)
     assert {k: counts[k] for k in expected} == expected
     assert sum(n for k, n in counts.items() if k.startswith("import_motion_b")) == batches
