@@ -39,10 +39,11 @@ decoder:
   conformer: {d_model: 512, n_heads: 8, ffn_dim: 1024, n_blocks: 2, alpha: 0.5, beta: 0.5}
   train: {lr: 1.0e-4, weight_decay: 0.05, warmup_steps: 500, final_lr: 1.0e-6, batch_size: 256,
           epochs: 100}
-# Control: the `full` budget — about 2 h of PPO+AMP (3M steps at the measured ~440 steps per
-# CPU second, one process; resumable with `e2h train-policy --resume`), randomisation on, 10 eval
-# episodes. Not yet run end to end: whether it reaches the issue's targets is open.
+# Control: the paper preset trains its own policy (the default uses the committed release,
+# trained with the `full` preset: workflow/presets/full.yaml), 3M steps of PPO+AMP
+# (resumable with `e2h train-policy --resume`), randomisation on, 10 eval episodes.
 control:
+  policy: train
   randomization: {enabled: true}
   ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
         learning_rate: 2.0e-4, gamma: 0.97}
