@@ -333,8 +333,11 @@ def log_run(
             tags[PARENT_TAG] = _find_or_create_parent(client, experiment_id, config, invocation)
         tags.update(extra_tags or {})
         former_parents = set()
+        locked = uri.startswith("sqlite:///")
         for old in client.search_runs([experiment_id], f"tags.`{RUN_KEY_TAG}` = '{key.name}'",
                                       max_results=10_000):
+            if not locked and old.info.status == "RUNNING":
+                continue  # a concurrent writer's run in progress: _keep_one_run settles it
             client.delete_run(old.info.run_id)
             former_parents.add(old.data.tags.get(PARENT_TAG))
         former_parents -= {None, tags.get(PARENT_TAG)}
@@ -372,5 +375,7 @@ def _keep_one_run(client, experiment_id: str, key: RunKey) -> None:
         return
     survivor = max(runs, key=lambda r: (r.info.start_time, r.info.run_id))
     for run in runs:
-        if run.info.run_id != survivor.info.run_id:
+        # a run still RUNNING belongs to a writer that has not finished; it settles the key
+        # itself when it does (it then sees this run finished)
+        if run.info.run_id != survivor.info.run_id and run.info.status != "RUNNING":
             client.delete_run(run.info.run_id)
