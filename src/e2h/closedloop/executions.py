@@ -87,6 +87,16 @@ def judge_file(judge, robot_kinematics, path: Path) -> tuple[str, np.ndarray]:
     return judge.keywords[int(np.argmax(probs))], probs
 
 
+def verdict(judge, robot_kinematics, path: Path, keyword: str) -> dict[str, Any]:
+    """The judge's keyword for a robot clip, its probability, and the probability it gives
+    ``keyword`` (NaN when the judge does not know it)."""
+    judged, probs = judge_file(judge, robot_kinematics, path)
+    return {"judged": judged,
+            "judged_p": float(probs.max()) if probs.size else float("nan"),
+            "keyword_p": (float(probs[judge.keywords.index(keyword)])
+                          if keyword in judge.keywords else float("nan"))}
+
+
 def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[str, Any],
                        policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
                        make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
@@ -121,17 +131,13 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                                               seed + 10_000 * k_index + 100 * c_index + r)
                     path = out_dir / f"{ref.name}_r{r}.npz"
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
-                    judged, probs = judge_file(judge, robot_kinematics, path)
-                    p_keyword = (float(probs[judge.keywords.index(keyword)])
-                                 if keyword in judge.keywords else float("nan"))
                     rows.append({
                         "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
                         "policy": policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
-                        "clip_s": ref.duration, "judged": judged,
-                        "judged_p": float(probs.max()) if probs.size else float("nan"),
-                        "keyword_p": p_keyword, "file": path.name})
+                        "clip_s": ref.duration, "file": path.name}
+                        | verdict(judge, robot_kinematics, path, keyword))
         finally:
             env.close()
     return rows
@@ -142,14 +148,10 @@ def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_di
     """The generated robot clip judged as it is (saved beside the executions for renders)."""
     target = out_dir / f"{ref.name}_kinematic.npz"
     save_executed(target, ref.qpos, 1.0 / ref.dt, keyword, ref.name, robot_name, False)
-    judged, probs = judge_file(judge, robot_kinematics, Path(path))
-    p_keyword = (float(probs[judge.keywords.index(keyword)]) if keyword in judge.keywords
-                 else float("nan"))
     return {"controller": "kinematic", "keyword": keyword, "clip": ref.name, "rollout": 0,
             "policy": "", "policy_trained_on_keyword": False, "fell": False,
-            "executed_s": ref.duration, "clip_s": ref.duration, "judged": judged,
-            "judged_p": float(probs.max()) if probs.size else float("nan"),
-            "keyword_p": p_keyword, "file": target.name}
+            "executed_s": ref.duration, "clip_s": ref.duration, "file": target.name
+            } | verdict(judge, robot_kinematics, Path(path), keyword)
 
 
 def generation_latency(generator, keywords: Sequence[str], seed: int,
