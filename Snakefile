@@ -1,8 +1,8 @@
 # E2H: EEG → motion keyword → humanoid whole-body motion.  `snakemake --cores 2` runs the
-# embedded default (synthetic data). Layout and file contracts: see README.md.
+# embedded default (synthetic data). Layout, layers and file contracts: docs/ARCHITECTURE.md.
 
 include: "workflow/rules/common.smk"
-include: "workflow/rules/data.smk"
+include: "workflow/rules/synth.smk"
 include: "workflow/rules/eeg.smk"
 include: "workflow/rules/decode.smk"
 include: "workflow/rules/motion.smk"

@@ -1,6 +1,6 @@
 """Learning curve of a trained policy: success (episodes that reach the clip's end without a
 fall) and fall fraction per rollout, against environment steps and wall time, from its
-``train.json`` (written by ``e2h train-policy``; a resumed run carries the earlier rows).
+``train.json`` (written by ``e2h control train``; a resumed run carries the earlier rows).
 
     ./e2h-env python bench/control_learning_curve.py results/control/multi/train.json \
         --out docs/control/learning_curve.png

@@ -3,7 +3,7 @@ start-up), timed per step; prints the held-out table and the training time per m
 
 Run by hand:  .venv/bin/python bench/generation_table.py --preset default --workdir /tmp/gen-default
 
-Steps: synthesise the library (`e2h synth-motion`), import and retarget it through the library
+Steps: synthesise the library (`e2h synth motion`), import and retarget it through the library
 functions (robot clips for the judge's --robot rows), then each `e2h` command of the generation
 rules in process: motion-training-set,
 train-motion-tokenizer, train-motion-judge, train-motion-lm, generate-motion (+ retargeting),
@@ -43,7 +43,7 @@ def main() -> None:
     from e2h.config import deep_merge, load_config
     from e2h.motion.generate import generated_names
     from e2h.motion.sources import motion_clips
-    from e2h.workflow_paths import WorkflowPaths
+    from e2h.paths import WorkflowPaths
 
     config = load_config(overrides=deep_merge({"preset": args.preset},
                                               json.loads(args.config_json)))
@@ -70,16 +70,13 @@ def main() -> None:
                                   str(paths.synth_motion_dir)])
         # The library side through the library functions (the rules' commands also draw a
         # figure and log one MLflow run per clip, which is not what this measures).
-        from e2h.motion.io import read_amass, save_clip
-        from e2h.motion.retarget import (
-            RobotKinematics,
-            retarget_clip,
-            retarget_settings,
-            save_robot_clip,
-        )
+        from e2h.formats.motion_clip import save_clip
+        from e2h.motion.io import read_amass
+        from e2h.motion.retarget import retarget_clip, retarget_settings
+        from e2h.robot.model import RobotModel
         from e2h.robot.spec import robot_spec_from_config
 
-        robot = RobotKinematics.load(robot_spec_from_config(config))
+        robot = RobotModel.load(robot_spec_from_config(config))
         settings = retarget_settings(config)
         for c in sorted(clips):
             start, start_cpu = time.perf_counter(), time.process_time()
@@ -87,7 +84,7 @@ def main() -> None:
             clip.name = c
             save_clip(clip, paths.motion_library_clip(c))
             if not args.no_robot_library:
-                save_robot_clip(retarget_clip(clip, robot, settings), paths.robot_clip(c))
+                retarget_clip(clip, robot, settings).clip.save(paths.robot_clip(c))
             timings["import+retarget"] = (timings.get("import+retarget", 0.0)
                                           + time.perf_counter() - start)
             cpu["import+retarget"] = (cpu.get("import+retarget", 0.0) + time.process_time()

@@ -26,6 +26,7 @@ import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
+from e2h.formats.skeleton import forward_kinematics  # noqa: E402
 from e2h.motion.features import (  # noqa: E402
     ROOT_H,
     Normalizer,
@@ -42,7 +43,6 @@ from e2h.motion.generate import (  # noqa: E402
     synthetic_training_clips,
     tokenizer_sizes,
 )
-from e2h.motion.skeleton import forward_kinematics  # noqa: E402
 from e2h.motion.tokenizer import tokenizer_state, train_tokenizer  # noqa: E402
 from e2h.synth.motion import make_clip, variations  # noqa: E402
 

@@ -26,7 +26,7 @@ from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 from e2h.config import load_config
 from e2h.decode.features import FeatureSet
 from e2h.decode.splits import make_folds
-from e2h.workflow_paths import WorkflowPaths
+from e2h.paths import WorkflowPaths
 
 
 def band_covariances(epochs: np.ndarray, sfreq: float, bands: np.ndarray) -> np.ndarray:

@@ -10,7 +10,7 @@ synthetic subject of the default preset with that SNR and the largest repetition
 its ``features.npz``. Each smaller repetition count R is then the first R cues of every keyword
 (R/2 per session: a learning curve on one recording, so the cells differ only in training
 trials, not in noise draws; ICA was fitted on the whole recording). On every (SNR, R,
-vocabulary) the default preset's decoders are cross-validated exactly as ``e2h decode`` does
+vocabulary) the default preset's decoders are cross-validated exactly as ``e2h decode train`` does
 (same folds, same budgets): the Conformer and the baselines csp and wavelet_lda (fbcsp, the
 slowest by far, only where ``--fbcsp`` asks), and chance. Two ceilings are printed:
 

@@ -105,7 +105,7 @@ for p in find_matching_paths(sys.argv[1], subjects="01", datatypes="eeg", suffix
 
 
 def run_ours(config: dict, root: Path, work: Path) -> tuple[float, float, Path]:
-    from e2h.workflow_paths import recordings
+    from e2h.workflow import recordings
 
     env = dict(os.environ, MLFLOW_TRACKING_URI=f"sqlite:///{work / 'mlflow.db'}")
     cfg = json.dumps({k: config[k] for k in ("seed", "vocabulary", "eeg", "preprocess",

@@ -23,7 +23,8 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from e2h.motion.io import read_amass, read_bvh  # noqa: E402
-from e2h.motion.retarget import DEFAULTS, DlsIK, RobotKinematics, scaled_targets  # noqa: E402
+from e2h.motion.retarget import DEFAULTS, DlsIK, scaled_targets  # noqa: E402
+from e2h.robot.model import RobotModel  # noqa: E402
 from e2h.robot.spec import tienkung_lite  # noqa: E402
 
 CMU = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "cmu_bvh"
@@ -50,7 +51,7 @@ def keypoint_error(robot, qpos, targets) -> float:
     errors = []
     for q, target in zip(qpos, targets, strict=True):
         robot.forward(q)
-        errors.append(np.linalg.norm(robot.data.site_xpos[robot.site_ids] - target, axis=1))
+        errors.append(np.linalg.norm(robot.data.site_xpos[robot.keypoint_sites] - target, axis=1))
     return float(np.mean(errors) * 100)
 
 
@@ -110,7 +111,7 @@ def main() -> None:
     parser.add_argument("--clips", nargs="*", type=Path, default=[CMU] if CMU.is_dir() else [])
     parser.add_argument("--iterations", type=int, default=DEFAULTS["ik_iterations"])
     args = parser.parse_args()
-    robot = RobotKinematics.load(tienkung_lite())
+    robot = RobotModel.load(tienkung_lite())
     clips = load_clips(args.clips)
     problems = []
     for clip in clips:

@@ -1,4 +1,4 @@
-"""Conda env specs agree with the pins in pyproject.toml; every rule names an existing env."""
+"""Conda env specs agree with the pins in pyproject.toml (rules and envs: workflow/test_rules)."""
 
 from __future__ import annotations
 
@@ -42,14 +42,3 @@ def test_env_pins_match_pyproject():
             assert pins[name] == version, (
                 f"{env_file.name}: {name}=={version}, pyproject has {pins[name]}")
         assert "python=3.11" in spec["dependencies"]
-
-
-def test_every_rule_has_log_benchmark_conda_and_existing_env():
-    for rules_file in sorted((REPO / "workflow" / "rules").glob("*.smk")):
-        text = rules_file.read_text()
-        for block in re.split(r"\n(?=rule |checkpoint )", text)[1:]:
-            name = block.split(":")[0].split()[-1]
-            for directive in ("log:", "benchmark:", "threads:", "resources:", "conda:"):
-                assert directive in block, f"{rules_file.name}: rule {name} lacks {directive}"
-            env = re.search(r'conda:\s*\n\s*"([^"]+)"', block).group(1)
-            assert (rules_file.parent / env).resolve().is_file(), f"rule {name}: {env} missing"

@@ -164,7 +164,7 @@ def tiny_run_tracking_problems(workdir) -> list[str]:
     problems += [f"{stage}: longest run {d:.2f} s" for stage, d in longest.items() if d < 1.0]
     tiny = load_config(overrides={"preset": "tiny"})["synth"]["eeg"]
     n_runs = tiny["n_subjects"] * tiny["n_sessions"] * tiny["runs_per_session"]
-    expected = {"preprocess_run": n_runs, "eeg_features": tiny["n_subjects"],
+    expected = {"preprocess_run": n_runs, "decode_features": tiny["n_subjects"],
                 "import_motion": 2, "synthesize_motion": 1, "preprocessing_table": 1}
     found = {k: stages.get(k, 0) for k in expected}
     if found != expected:

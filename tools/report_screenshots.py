@@ -19,7 +19,7 @@ import sys
 import tempfile
 from pathlib import Path
 
-from e2h.report import section_ids
+from e2h.reporting import section_ids
 
 
 def chromium() -> str:

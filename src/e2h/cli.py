@@ -1,7 +1,9 @@
-"""``e2h <command> ...``: the entry points that Snakemake rules call.
+"""``e2h <stage> <action> ...``: the entry points that Snakemake rules call.
 
-Each stage module contributes its commands through a ``register(subparsers)`` function; the list
-below is the only place that names them.
+One command group per stage, named like its rule file (``workflow/rules/<stage>.smk``) and its
+package (``src/e2h/<stage>/``). Each stage's ``commands`` module contributes its actions through
+``register(subparsers)``; :data:`STAGES` is the only place that names them. Only the chosen
+stage's commands are imported, so a job pays for its own stage's libraries alone.
 """
 
 from __future__ import annotations
@@ -13,32 +15,48 @@ import signal
 import sys
 import time
 
+from e2h.errors import E2HInputError
+from e2h.tracking import mark_job_start
+
 # When the job's process got here (the console script imports this module first): the start
 # of the MLflow run(s) the command logs.
 STARTED = time.time()
 
-COMMAND_MODULES = (
-    "e2h.synth.commands",
-    "e2h.eeg.commands",
-    "e2h.eeg.preprocess_commands",
-    "e2h.decode.commands",
-    "e2h.decode.report",
-    "e2h.motion.commands",
-    "e2h.control.commands",
-    "e2h.motion.generate_commands",
-    "e2h.closedloop.commands",
-    "e2h.closedloop.report",
-    "e2h.report",
-)
+# stage → (one-line help, the modules that register its actions)
+STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
+    "synth": ("synthetic data: EEG as BIDS, keyword motion as AMASS npz",
+              ("e2h.synth.commands",)),
+    "eeg": ("EEG dataset report, preprocessing (line noise, reference, ICA + ICLabel)",
+            ("e2h.eeg.commands",)),
+    "decode": ("wavelet features, cross-validated keyword decoders, accuracy table",
+               ("e2h.decode.commands", "e2h.decode.report")),
+    "motion": ("motion library, retargeting, generation (tokenizer + LM), the motion judge",
+               ("e2h.motion.commands", "e2h.motion.generate_commands")),
+    "control": ("physics check, feasible references, AMP policies, evaluation, renders",
+                ("e2h.control.commands",)),
+    "closedloop": ("executions, closed-loop episodes, summary and report section",
+                   ("e2h.closedloop.commands", "e2h.closedloop.report")),
+    "report": ("per-subject and across-subject HTML reports", ("e2h.report.commands",)),
+}
 
 
-def build_parser() -> argparse.ArgumentParser:
+def build_parser(stage: str | None = None) -> argparse.ArgumentParser:
+    """The parser with every stage listed; only ``stage``'s actions (all, when None) loaded."""
     parser = argparse.ArgumentParser(prog="e2h", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
-    subparsers = parser.add_subparsers(dest="command", required=True, metavar="COMMAND")
-    for name in COMMAND_MODULES:
-        importlib.import_module(name).register(subparsers)
+    stages = parser.add_subparsers(dest="stage", required=True, metavar="STAGE")
+    for name, (summary, modules) in STAGES.items():
+        stage_parser = stages.add_parser(name, help=summary, description=summary)
+        actions = stage_parser.add_subparsers(dest="action", required=True, metavar="ACTION")
+        if stage is None or stage == name:
+            for module in modules:
+                importlib.import_module(module).register(actions)
     return parser
+
+
+def _requested_stage(argv: list[str]) -> str | None:
+    """The stage named on the command line (the first word that is one), if any."""
+    return next((word for word in argv if word in STAGES), None)
 
 
 def _exit_on_sigterm(signum: int, frame) -> None:
@@ -46,23 +64,20 @@ def _exit_on_sigterm(signum: int, frame) -> None:
 
 
 def main(argv: list[str] | None = None) -> int:
-    from e2h.tracking import mark_job_start
-
     mark_job_start(STARTED if argv is None else None)
     # SIGTERM (scancel, a killed snakemake's jobs) ends the command through SystemExit, so the
     # atomic writers' cleanup runs and no temporary file is left beside an output.
     if argv is None:
         signal.signal(signal.SIGTERM, _exit_on_sigterm)
-    parser = build_parser()
-    args = parser.parse_args(argv)
+    words = sys.argv[1:] if argv is None else argv
+    parser = build_parser(_requested_stage(words))
+    args = parser.parse_args(words)
     logging.basicConfig(level=logging.DEBUG if args.verbose else logging.INFO,
                         format="%(asctime)s %(name)s %(levelname)s: %(message)s")
-    from e2h.errors import E2HInputError
-
     try:
         return int(args.func(args) or 0)
     except E2HInputError as err:
-        print(f"e2h {args.command}: error: {err}", file=sys.stderr)
+        print(f"e2h {args.stage} {args.action}: error: {err}", file=sys.stderr)
         return 2
 
 

@@ -83,7 +83,7 @@ def test_step_terms_and_fall_match_the_library_functions(wave_clips):
     rewards.tracking_terms / regulariser_terms / weighted_sum and env.is_fall on the same state."""
     from e2h.control import rewards as R
     from e2h.control.env import is_fall
-    from e2h.control.robot import amp_state
+    from e2h.control.state import amp_state
 
     env = TienKungEnv(clip_paths=wave_clips, randomize=True)
     env.reset(seed=2)

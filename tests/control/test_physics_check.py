@@ -8,14 +8,14 @@ import pinocchio as pin
 import pytest
 
 from e2h.control.physics_check import PinocchioRobot, check_clip
-from e2h.control.robot import SimRobot
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 
 
 @pytest.fixture(scope="module")
 def robots():
     spec = tienkung_lite()
-    sim = SimRobot.load(spec, 0.005)
+    sim = RobotModel.load(spec, 0.005)
     return sim, PinocchioRobot(spec, sim)
 
 

@@ -15,13 +15,14 @@ from e2h.control.evaluate import dtw_distance, evaluate, per_keyword
 from e2h.control.feasibility import make_feasible, save_feasible
 from e2h.control.reference import load_reference
 from e2h.control.release import check_release
-from e2h.control.robot import SimRobot
 from e2h.control.settings import control_settings
 from e2h.control.train import NormalizedPolicy, load_obs_norm, train_policy
 from e2h.errors import E2HInputError
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 
-TINY = {"seed": 5, "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving"]},
+TINY = {"seed": 5, "robot": {},
+        "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving"]},
         "control": {"ppo": {"total_timesteps": 256, "n_envs": 2, "n_steps": 64,
                             "batch_size": 64, "n_epochs": 1, "net_arch": [32, 32]},
                     "amp": {"hidden": [32, 32], "batch_size": 64, "epochs": 1},
@@ -29,7 +30,7 @@ TINY = {"seed": 5, "vocabulary": {"words": ["waving", "clapping"], "subset6": ["
 
 
 def test_feasibility_keeps_an_executed_slow_motion(wave_clips, tmp_path):
-    sim = SimRobot.load(tienkung_lite(), 0.005)
+    sim = RobotModel.load(tienkung_lite(), 0.005)
     ref = load_reference(wave_clips[0], sim, 0.02)
     result = make_feasible(sim, ref, control_settings(TINY), 4)
     assert result.survived and result.metrics["open_loop_survived"]
@@ -42,7 +43,7 @@ def test_feasibility_keeps_an_executed_slow_motion(wave_clips, tmp_path):
 
 
 def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
-    sim = SimRobot.load(tienkung_lite(), 0.005)
+    sim = RobotModel.load(tienkung_lite(), 0.005)
     feasible = []
     for clip in wave_clips:
         result = make_feasible(sim, load_reference(clip, sim, 0.02), control_settings(TINY), 4)
@@ -72,7 +73,7 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     assert 0 < base["peak_torque_ratio"] < 1
     # a release made from it has a manifest that the loader accepts for this config
     (tmp_path / "eval.json").write_text(json.dumps({"table": table}))
-    assert main(["release-policy", "--config-json", json.dumps(TINY), "--policy-dir",
+    assert main(["control", "release", "--config-json", json.dumps(TINY), "--policy-dir",
                  str(tmp_path / "policy"), "--eval", str(tmp_path / "eval.json"), "--out-dir",
                  str(tmp_path / "release"), "--command", "pytest"]) == 0
     loaded, disc, manifest = load_policy(tmp_path / "release", TINY, release=True)
@@ -120,7 +121,7 @@ def test_check_references_command_writes_the_table_and_logs(wave_clips, tmp_path
     from e2h.tracking import find_runs
 
     out = tmp_path / "physics.tsv"
-    assert main(["check-references", "--config-json", json.dumps(TINY), "--clips",
+    assert main(["control", "check-references", "--config-json", json.dumps(TINY), "--clips",
                  *map(str, wave_clips), "--out", str(out), "--out-json",
                  str(tmp_path / "physics.json")]) == 0
     lines = out.read_text().splitlines()
@@ -144,7 +145,7 @@ def test_dtw_forgives_lag_but_not_wrong_motion():
 
 def test_mismatched_release_is_refused(tmp_path):
     spec = observation_spec(control_settings({}), "tienkung_lite", 20)
-    manifest = {"robot": "tienkung_lite", "obs_spec": spec, "command": "e2h train-policy",
+    manifest = {"robot": "tienkung_lite", "obs_spec": spec, "command": "e2h control train",
                 "commit": "abc", "config_hash": "x", "timesteps": 1, "eval": []}
     path = tmp_path / "manifest.json"
     path.write_text(json.dumps(manifest))

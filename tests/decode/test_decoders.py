@@ -286,10 +286,10 @@ def test_cli_features_decode_and_accuracy_table(easy_subject, tmp_path, mlflow_u
     config_json = tmp_path / "config.json"
     config_json.write_text(json.dumps(cfg))
     npz = tmp_path / "sub-01" / "features.npz"
-    assert main(["features", "--config-json", f"@{config_json}", "--raw", str(raw_path),
+    assert main(["decode", "features", "--config-json", f"@{config_json}", "--raw", str(raw_path),
                  "--events", str(events_path), "--out", str(npz)]) == 0
     root = tmp_path / "sub-01" / "vocab-6"
-    assert main(["decode", "--config-json", f"@{config_json}", "--features", str(npz),
+    assert main(["decode", "train", "--config-json", f"@{config_json}", "--features", str(npz),
                  "--decoders", "wavelet_lda", "chance", "--vocab", "6",
                  "--out-root", str(root)]) == 0
     out = root / "wavelet_lda"
@@ -309,7 +309,7 @@ def test_cli_features_decode_and_accuracy_table(easy_subject, tmp_path, mlflow_u
         oracle, sep="\t", index=False)
     table_path = tmp_path / "accuracy_table.tsv"
     rendered, pooled = tmp_path / "accuracy_table.md", tmp_path / "pooled"
-    assert main(["accuracy-table", "--predictions", str(out / "predictions.tsv"),
+    assert main(["decode", "accuracy-table", "--predictions", str(out / "predictions.tsv"),
                  "--oracle", str(oracle), "--out", str(table_path), "--rendered", str(rendered),
                  "--pooled-dir", str(pooled)]) == 0
     table = pd.read_csv(table_path, sep="\t")
@@ -329,9 +329,9 @@ def test_decode_rejects_an_unknown_decoder(easy_features, tmp_path, easy_subject
 
     npz = tmp_path / "features.npz"
     easy_features.save(npz)
-    assert main(["decode", "--config-json", json.dumps(easy_subject["config"]), "--features",
-                 str(npz), "--decoders", "chance", "nope", "--vocab", "6", "--out-root",
-                 str(tmp_path / "o")]) == 2
+    assert main(["decode", "train", "--config-json", json.dumps(easy_subject["config"]),
+                 "--features", str(npz), "--decoders", "chance", "nope", "--vocab", "6",
+                 "--out-root", str(tmp_path / "o")]) == 2
     assert not (tmp_path / "o").exists()  # refused before any decoder ran
 
 

@@ -1,4 +1,4 @@
-"""The Decoding section of the subject report, from real `e2h decode` outputs."""
+"""The Decoding section of the subject report, from real `e2h decode train` outputs."""
 
 from __future__ import annotations
 
@@ -21,14 +21,14 @@ from e2h.decode.report import (
     shown_decoders,
 )
 from e2h.errors import E2HInputError
-from e2h.report import read_fragment
+from e2h.reporting import read_fragment
 
 DECODERS = ("conformer", "chance")  # cheap; "chance" sits beside the chance-level row
 
 
 @pytest.fixture(scope="module")
 def decoder_dirs(easy_subject, easy_features, tmp_path_factory):
-    """`e2h decode` folders of sub-01: vocab 6 and 24 × DECODERS (Conformer: 2 epochs)."""
+    """`e2h decode train` folders of sub-01: vocab 6 and 24 × DECODERS (Conformer: 2 epochs)."""
     from e2h.cli import main
 
     root = tmp_path_factory.mktemp("decoding")
@@ -47,7 +47,7 @@ def decoder_dirs(easy_subject, easy_features, tmp_path_factory):
         mp.delenv("MLFLOW_TRACKING_URI", raising=False)
         for vocab in ("6", "24"):
             out_root = root / "sub-01" / f"vocab-{vocab}"
-            assert main(["decode", "--config-json", f"@{config_json}", "--features",
+            assert main(["decode", "train", "--config-json", f"@{config_json}", "--features",
                          str(npz), "--decoders", *DECODERS, "--vocab", vocab, "--subject",
                          "01", "--out-root", str(out_root)]) == 0
             dirs += [out_root / d for d in DECODERS]
@@ -108,7 +108,7 @@ def test_cli_writes_the_decoding_fragment(decoder_dirs, oracle_tsv, tmp_path, mo
 
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)  # the fixture's database
     out = tmp_path / "report_decoding"
-    assert main(["decoding-report", "--config-json", f"@{decoder_dirs['config_json']}",
+    assert main(["decode", "report", "--config-json", f"@{decoder_dirs['config_json']}",
                  "--subject", "01", "--decoder-dirs", *map(str, decoder_dirs["dirs"]),
                  "--oracle", str(oracle_tsv), "--out", str(out)]) == 0
     manifest = read_fragment(out)
@@ -148,7 +148,7 @@ def test_cli_reports_bad_input_as_one_line(decoder_dirs, tmp_path, capsys):
     broken = tmp_path / "conformer"
     shutil.copytree(decoder_dirs["dirs"][0], broken)
     (broken / "metrics.json").unlink()
-    code = main(["decoding-report", "--config-json", "{}", "--subject", "01",
+    code = main(["decode", "report", "--config-json", "{}", "--subject", "01",
                  "--decoder-dirs", str(broken), "--out", str(tmp_path / "out")])
     assert code == 2
     assert f"{broken / 'metrics.json'}: metrics.json: missing" in capsys.readouterr().err

@@ -11,7 +11,8 @@ import numpy as np
 import pytest
 
 from e2h.errors import E2HInputError
-from e2h.motion.io import read_amass, read_bvh, write_amass_npz
+from e2h.formats.motion_clip import write_amass_npz
+from e2h.motion.io import read_amass, read_bvh
 from e2h_testing import CMU_BVH_ROOT
 
 BVH = """HIERARCHY
@@ -64,12 +65,12 @@ def test_nan_cmu_bvh_through_the_cli_is_one_line(tmp_path):
     from e2h_testing import bvh_folder_config
 
     config = bvh_folder_config(path.parent, tmp_path / "results")
-    done = subprocess.run([sys.executable, "-m", "e2h.cli", "import-motion", "--config-json",
+    done = subprocess.run([sys.executable, "-m", "e2h.cli", "motion", "import", "--config-json",
                            json.dumps(config), "--batch", "b000"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 2
     errors = [ln for ln in done.stderr.splitlines() if "error:" in ln]
-    assert errors == [f"e2h import-motion: error: {path}: MOTION frame 0 channel Hips Xposition: "
+    assert errors == [f"e2h motion import: error: {path}: MOTION frame 0 channel Hips Xposition: "
                       "non-finite value nan (6 non-finite values in 2 frames; frames count "
                       "from 0)"]
     assert "Traceback" not in done.stderr and not (tmp_path / "results").exists()

@@ -9,6 +9,7 @@ import numpy as np
 import pytest
 import torch
 
+from e2h.formats.skeleton import JOINT_INDEX, forward_kinematics
 from e2h.motion.features import (
     N_FEATURES,
     Normalizer,
@@ -45,7 +46,6 @@ from e2h.motion.lm import (
     sample_codes,
     train_lm,
 )
-from e2h.motion.skeleton import JOINT_INDEX, forward_kinematics
 from e2h.motion.tokenizer import TokenizerSizes, TokenizerTraining, train_tokenizer
 from e2h.robot.spec import TIENKUNG_KEYPOINTS
 from e2h.synth.motion import Variation, make_clip
@@ -221,13 +221,13 @@ def test_generate_motion_cli_refuses_unknown_text(models, tmp_path):
                | {"normalizer": models["normalizer"].state()}, tok)
     torch.save(lm_state(models["lm"], models["vocab"], LMTraining()), lm)
     config = '{"seed": 1, "vocabulary": {"words": ["running"]}}'
-    done = subprocess.run([sys.executable, "-m", "e2h.cli", "generate-motion", "--config-json",
+    done = subprocess.run([sys.executable, "-m", "e2h.cli", "motion", "generate", "--config-json",
                            config, "--tokenizer", str(tok), "--lm", str(lm), "--out-dir",
                            str(tmp_path / "gen"), "--text", "a person is flying"],
                           capture_output=True, text=True, timeout=300)
     assert done.returncode == 2, done.stderr[-2000:]
     errors = [ln for ln in done.stderr.splitlines() if "error:" in ln]
-    assert errors == [f"e2h generate-motion: error: {lm}: text: 'a person is flying' matches no "
+    assert errors == [f"e2h motion generate: error: {lm}: text: 'a person is flying' matches no "
                       f"motion keyword (vocabulary: {', '.join(WORDS)})"]
     assert not (tmp_path / "gen").exists()
 
@@ -299,8 +299,8 @@ def test_recover_joints_matches_the_numpy_inverse():
 def test_generation_report_fragment_draws_a_strip_per_keyword(tmp_path):
     import json
 
+    from e2h.formats.motion_clip import save_clip
     from e2h.motion.figures import generation_fragment, generation_strip
-    from e2h.motion.io import save_clip
 
     clips = {}
     for word in ("walking", "waving"):

@@ -12,16 +12,9 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from e2h.errors import E2HInputError
-from e2h.motion.io import (
-    bvh_forward_kinematics,
-    load_clip,
-    parse_bvh,
-    read_amass,
-    resample,
-    save_clip,
-    write_amass_npz,
-)
-from e2h.motion.skeleton import forward_kinematics
+from e2h.formats.motion_clip import load_clip, save_clip, write_amass_npz
+from e2h.formats.skeleton import forward_kinematics
+from e2h.motion.io import bvh_forward_kinematics, parse_bvh, read_amass, resample
 
 
 def _tiny_bvh(path: Path, order: str, angles: tuple[float, float, float]) -> Path:
@@ -144,7 +137,7 @@ def test_cli_prints_one_line_for_a_malformed_bvh(tmp_path):
     (bad.parent / "INDEX.tsv").write_text("file\tkeyword\nbroken.bvh\twalking\n")
     config = bvh_folder_config(bad.parent, tmp_path / "results")
     result = subprocess.run(
-        [sys.executable, "-m", "e2h.cli", "import-motion", "--config-json", json.dumps(config),
+        [sys.executable, "-m", "e2h.cli", "motion", "import", "--config-json", json.dumps(config),
          "--batch", "b000"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     lines = result.stderr.strip().splitlines()
@@ -158,7 +151,7 @@ def test_cli_refuses_a_batch_the_config_does_not_have(tmp_path):
     config = load_config(overrides={"preset": "tiny", "results_dir": str(tmp_path / "r"),
                                     "resources_dir": str(tmp_path / "res")})
     result = subprocess.run(
-        [sys.executable, "-m", "e2h.cli", "retarget", "--config-json", json.dumps(config),
+        [sys.executable, "-m", "e2h.cli", "motion", "retarget", "--config-json", json.dumps(config),
          "--batch", "b007"], capture_output=True, text=True, timeout=120)
     assert result.returncode == 2
     assert "--batch: 'b007' is not a batch of this config (b000, b001)" in result.stderr

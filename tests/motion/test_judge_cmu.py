@@ -12,6 +12,7 @@ import pytest
 import torch
 
 from e2h.config import load_config
+from e2h.formats.skeleton import JOINT_INDEX
 from e2h.motion.generate import synthetic_training_clips
 from e2h.motion.judge import (
     JudgeSizes,
@@ -21,7 +22,6 @@ from e2h.motion.judge import (
     load_human_points,
     train_judge,
 )
-from e2h.motion.skeleton import JOINT_INDEX
 from e2h.robot.spec import TIENKUNG_KEYPOINTS
 from e2h_testing import CMU_BVH_ROOT
 
@@ -57,7 +57,7 @@ def test_judge_cli_on_cmu_clips(cmu_root, tmp_path):
     path = tmp_path / "judge.pt"
     torch.save(judge.state(JudgeTraining()), path)
     files = [str(cmu_root / f) for f in EXPECTED]
-    done = subprocess.run([sys.executable, "-m", "e2h.cli", "judge-motion", *files, "--judge",
+    done = subprocess.run([sys.executable, "-m", "e2h.cli", "motion", "judge", *files, "--judge",
                            str(path)], capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
     rows = list(csv.DictReader(io.StringIO(done.stdout), delimiter="\t"))

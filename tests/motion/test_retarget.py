@@ -10,13 +10,9 @@ import pytest
 
 from e2h.motion.evaluate import clip_metrics
 from e2h.motion.io import read_amass, read_bvh
-from e2h.motion.retarget import (
-    DEFAULTS,
-    RobotKinematics,
-    load_robot_clip,
-    retarget_clip,
-    save_robot_clip,
-)
+from e2h.motion.retarget import DEFAULTS, retarget_clip
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 from e2h.synth.motion import synthesize_library
 
@@ -26,14 +22,14 @@ CMU = SHARED_DATA / "cmu_bvh"
 
 @pytest.fixture(scope="module")
 def robot():
-    return RobotKinematics.load(tienkung_lite())
+    return RobotModel.load(tienkung_lite())
 
 
 def _retarget(clip, robot, tmp_path):
     result = retarget_clip(clip, robot, DEFAULTS)
     path = tmp_path / f"{clip.name}.npz"
-    save_robot_clip(result, path)
-    saved = load_robot_clip(path)
+    result.clip.save(path)
+    saved = RobotClip.load(path, robot)
     return result, saved, clip_metrics(saved, robot)
 
 
@@ -55,15 +51,15 @@ def test_real_cmu_clip_meets_the_targets(row, robot, tmp_path):
     unit = float(clip.source.split("unit=")[1].rstrip("m"))
     assert 0.045 < unit < 0.075  # inferred from the skeleton; CMU is ~0.056 m per unit
     result, saved, metrics = _retarget(clip, robot, tmp_path)
-    assert saved["qpos"].shape == (clip.n_frames, 27) and saved["qvel"].shape == (clip.n_frames, 26)
-    assert saved["contacts"].shape == (clip.n_frames, 2) and saved["contacts"].dtype == bool
-    assert str(saved["robot"]) == "tienkung_lite" and str(saved["keyword"]) == row["keyword"]
+    assert saved.qpos.shape == (clip.n_frames, 27) and saved.qvel.shape == (clip.n_frames, 26)
+    assert saved.contacts.shape == (clip.n_frames, 2) and saved.contacts.dtype == bool
+    assert saved.robot == "tienkung_lite" and saved.keyword == row["keyword"]
     assert metrics["kp_err_mean_cm"] <= 5.0
     assert metrics["joint_limit_violations"] == 0
     assert metrics["velocity_limit_violations"] == 0
     assert metrics["skating_cm"] <= 2.0
     assert metrics["penetration_max_cm"] <= 0.5
-    assert saved["contacts"].any()
+    assert saved.contacts.any()
 
 
 def test_synthetic_clips_retarget_within_limits(robot, tmp_path):
@@ -74,7 +70,7 @@ def test_synthetic_clips_retarget_within_limits(robot, tmp_path):
         assert metrics["kp_err_mean_cm"] <= 5.0, path.stem
         assert metrics["joint_limit_violations"] == 0
         assert metrics["penetration_max_cm"] <= 0.5
-        quat = saved["qpos"][:, 3:7]
+        quat = saved.qpos[:, 3:7]
         np.testing.assert_allclose(np.linalg.norm(quat, axis=1), 1.0, atol=1e-9)
 
 

@@ -5,7 +5,7 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from e2h.motion.skeleton import (
+from e2h.formats.skeleton import (
     JOINT_INDEX,
     SMPL_PARENTS,
     SMPL_REST_OFFSETS,

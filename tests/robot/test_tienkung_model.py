@@ -6,7 +6,9 @@ import mujoco
 import numpy as np
 import pytest
 
-from e2h.robot.spec import TIENKUNG_JOINTS, robot_spec_from_config, tienkung_lite
+from e2h.config import ConfigError
+from e2h.robot.settings import RobotSettings
+from e2h.robot.spec import TIENKUNG_JOINTS, robot_spec, robot_spec_from_config, tienkung_lite
 
 
 @pytest.fixture(scope="module")
@@ -61,12 +63,13 @@ def test_stands_10_s_under_pd_hold_at_the_default_pose(scene):
     assert np.abs(data.actuator_force).max() <= 150 + 1e-6
 
 
-def test_robot_spec_from_config_defaults_and_custom_robot(tmp_path):
-    assert robot_spec_from_config({}).mjcf == tienkung_lite().mjcf
-    from e2h.config import ConfigError
-
+def test_robot_spec_defaults_and_custom_robot(tmp_path):
+    assert robot_spec(RobotSettings()).mjcf == tienkung_lite().mjcf
+    assert robot_spec_from_config({"robot": {}}).joints == TIENKUNG_JOINTS
     with pytest.raises(ConfigError, match="robot.joints"):
-        robot_spec_from_config({"robot": {"mjcf": str(tmp_path / "x.xml")}})
+        robot_spec(RobotSettings(mjcf=str(tmp_path / "x.xml")))
+    with pytest.raises(ConfigError, match="config key robot: missing"):
+        robot_spec_from_config({})
 
 
 def test_unitree_h1_loads_when_its_wheel_is_installed():

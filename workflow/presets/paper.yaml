@@ -41,7 +41,7 @@ decoder:
           epochs: 100}
 # Control: the paper preset trains its own policy (the default uses the committed release,
 # trained with the `full` preset: workflow/presets/full.yaml), 3M steps of PPO+AMP
-# (resumable with `e2h train-policy --resume`), randomisation on, 10 eval episodes.
+# (resumable with `e2h control train --resume`), randomisation on, 10 eval episodes.
 control:
   policy: train
   randomization: {enabled: true}

@@ -55,7 +55,7 @@ rule execute_motions:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h execute-motions --config-json {params.cfg} --clips {input.clips}"
+        "e2h closedloop execute --config-json {params.cfg} --clips {input.clips}"
         " --policy {params.policies} {params.release} --judge {input.judge}"
         " --tokenizer {input.tokenizer} --lm {input.lm} --out-dir {output.trajectories}"
         " --table {output.table} --latency {output.latency} > {log} 2>&1"
@@ -86,7 +86,7 @@ rule closed_loop:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h closed-loop --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h closedloop episodes --config-json {params.cfg} --subject {wildcards.subject}"
         " --vocab {wildcards.vocab} --strategy {wildcards.strategy} --decoder-dirs {params.dirs}"
         " --features {input.features} --executions {input.executions}"
         " --latency {input.latency} --out {output} > {log} 2>&1"
@@ -112,7 +112,7 @@ rule closed_loop_summary:
     conda:
         "../../envs/report.yaml"
     shell:
-        "e2h closed-loop-summary --config-json {params.cfg} --results {input}"
+        "e2h closedloop summary --config-json {params.cfg} --results {input}"
         " --out {output.table} --markdown {output.markdown} --curve {output.curve} > {log} 2>&1"
 
 
@@ -136,6 +136,6 @@ rule closed_loop_report:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h closed-loop-report --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h closedloop report --config-json {params.cfg} --subject {wildcards.subject}"
         " --results {input.results} --trajectories {input.trajectories} --out {output}"
         " > {log} 2>&1"

@@ -6,8 +6,10 @@ import os
 
 from snakemake.utils import min_version, validate
 
+from e2h import workflow as workflow_facts
 from e2h.config import ConfigError, resolve_config, validate_config
-from e2h import workflow_paths as wp
+from e2h.motion.sources import clip_batches, motion_clips
+from e2h.paths import WorkflowPaths, write_stage_config
 
 min_version("9.0")
 
@@ -23,9 +25,15 @@ config.clear()
 config.update(_effective)
 validate(config, "../schemas/config.schema.yaml")
 
-PATHS = wp.WorkflowPaths.from_config(config)
-SUBJECTS = wp.subjects(config)
-RECORDINGS = {s: wp.recordings(config, s) for s in SUBJECTS}
+PATHS = WorkflowPaths.from_config(config)
+SUBJECTS = workflow_facts.subjects(config)
+RECORDINGS = {s: workflow_facts.recordings(config, s) for s in SUBJECTS}
+try:
+    MOTION_CLIPS = motion_clips(config, PATHS.synth_motion_dir)
+except ConfigError as err:  # one line naming the key, no traceback
+    raise WorkflowError(str(err)) from None
+# Clips are imported and retargeted in batches (motion.batch_size): start-up paid once per job.
+MOTION_BATCHES = clip_batches(MOTION_CLIPS, config["motion"]["batch_size"])
 
 
 wildcard_constraints:
@@ -41,7 +49,7 @@ def stage_config(*sections):
     when the DAG is built. Shell commands stay short (a failed job's error is not buried under
     the config), and a changed config is a changed file name, so its jobs re-run."""
     keys = ("seed", "preset", "results_dir", "resources_dir", "tracking", *sections)
-    path = wp.write_stage_config({k: config[k] for k in keys if k in config},
+    path = write_stage_config({k: config[k] for k in keys if k in config},
                                  PATHS.stage_config_dir)
     return f"@{path}"
 

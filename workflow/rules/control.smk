@@ -4,10 +4,10 @@
 
 from functools import partial
 
-from e2h.control import paths as cp
+from e2h.control import clips as cp
 
 CONTROL = config["control"]
-CONTROL_DIR = cp.control_dir(config)
+CONTROL_DIR = PATHS.control_dir
 CONTROL_KEYWORDS = cp.control_keywords(config)
 POLICIES = cp.policies(config)
 TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
@@ -16,7 +16,7 @@ TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
 CONTROL_CLIPS = sorted({c for v in list(TRAIN_CLIPS.values()) + list(EVAL_CLIPS.values()) for c in v})
 FEASIBLE_CLIPS = sorted({c for v in TRAIN_CLIPS.values() for c in v})
 POLICY_SOURCE = (
-    {p: cp.release_dir(config) / p for p in POLICIES}
+    {p: PATHS.release_dir / p for p in POLICIES}
     if CONTROL["policy"] == "release"
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
@@ -72,7 +72,7 @@ rule check_references:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h check-references --config-json {params.cfg} --clips {input}"
+        "e2h control check-references --config-json {params.cfg} --clips {input}"
         " --out {output.table} --out-json {output.json} > {log} 2>&1"
 
 
@@ -98,7 +98,7 @@ rule feasible_references:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h feasible-references --config-json {params.cfg} --clips {input}"
+        "e2h control feasible-references --config-json {params.cfg} --clips {input}"
         " --out-dir {params.out_dir} --summary {output.summary} > {log} 2>&1"
 
 
@@ -126,7 +126,7 @@ if CONTROL["policy"] == "train":
         conda:
             "../../envs/control.yaml"
         shell:
-            "e2h train-policy --config-json {params.cfg} --name {wildcards.policy}"
+            "e2h control train --config-json {params.cfg} --name {wildcards.policy}"
             " --clips {input.clips} --expert {input.expert} --out-dir {params.out_dir}"
             " > {log} 2>&1"
 
@@ -158,7 +158,7 @@ rule evaluate_policy:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h evaluate-policy --config-json {params.cfg} --name {wildcards.policy}"
+        "e2h control evaluate --config-json {params.cfg} --name {wildcards.policy}"
         " --clips {input.clips} --policy-dir {params.policy_dir} --judge {input.judge} {params.flags}"
         " --out {output.json} --table {output.table} > {log} 2>&1"
 
@@ -187,6 +187,6 @@ rule render_policy:
     conda:
         "../../envs/control.yaml"
     shell:
-        "e2h render-policy --config-json {params.cfg} --name {wildcards.policy}"
+        "e2h control render --config-json {params.cfg} --name {wildcards.policy}"
         " --clip {input.clip} --policy-dir {params.policy_dir} --out {output.gif}"
         " --strip {output.strip} > {log} 2>&1"

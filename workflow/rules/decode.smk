@@ -4,7 +4,7 @@
 # decoding section of each subject's report.
 
 
-rule eeg_features:
+rule decode_features:
     input:
         clean=PATHS.preprocess_outputs("{subject}")["clean"],
         events=PATHS.preprocess_outputs("{subject}")["events"],
@@ -13,9 +13,9 @@ rule eeg_features:
     params:
         cfg=stage_config("vocabulary", "features"),
     log:
-        "logs/eeg_features/sub-{subject}.log",
+        "logs/decode_features/sub-{subject}.log",
     benchmark:
-        "benchmarks/eeg_features/sub-{subject}.tsv"
+        "benchmarks/decode_features/sub-{subject}.tsv"
     threads: 1
     resources:
         mem_mb=preprocess_mem_mb,
@@ -23,7 +23,7 @@ rule eeg_features:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h features --config-json {params.cfg} --raw {input.clean} --events {input.events}"
+        "e2h decode features --config-json {params.cfg} --raw {input.clean} --events {input.events}"
         " --out {output} > {log} 2>&1"
 
 
@@ -47,7 +47,7 @@ rule decode:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h decode --config-json {params.cfg} --features {input} --decoders {params.decoders}"
+        "e2h decode train --config-json {params.cfg} --features {input} --decoders {params.decoders}"
         " --vocab {wildcards.vocab} --subject {wildcards.subject} --threads {threads}"
         " --out-root {params.out_root} > {log} 2>&1"
 
@@ -73,7 +73,7 @@ rule accuracy_table:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h accuracy-table --config-json {params.cfg} --predictions {input.predictions}"
+        "e2h decode accuracy-table --config-json {params.cfg} --predictions {input.predictions}"
         " {params.oracle} --out {output.table} --rendered {output.rendered}"
         " --pooled-dir {output.pooled} > {log} 2>&1"
 
@@ -98,5 +98,5 @@ rule decoding_report:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h decoding-report --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h decode report --config-json {params.cfg} --subject {wildcards.subject}"
         " --decoder-dirs {params.dirs} {params.oracle} --out {output} > {log} 2>&1"

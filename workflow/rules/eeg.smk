@@ -1,5 +1,32 @@
-# EEG preprocessing: per run (bad channels, line noise, reference), per subject (ICA + ICLabel,
-# band-pass, one cleaned raw), and — on synthetic data — validation against the ground truth.
+# EEG: the dataset report of the raw recordings, preprocessing per run (bad channels, line noise,
+# reference) and per subject (ICA + ICLabel, band-pass, one cleaned raw), and — on synthetic
+# data — validation against the ground truth.
+
+
+rule dataset_report:
+    input:
+        unpack(dataset_report_inputs),
+    output:
+        directory(PATHS.data_report_dir("{subject}")),
+    params:
+        cfg=stage_config("vocabulary", "eeg", "report"),
+        bids_root=PATHS.bids_root,
+        truth=lambda w: f"--truth-dir {PATHS.synth_truth_dir(w.subject)}"
+        if PATHS.is_synthetic
+        else "",
+    log:
+        "logs/dataset_report/sub-{subject}.log",
+    benchmark:
+        "benchmarks/dataset_report/sub-{subject}.tsv"
+    threads: 1
+    resources:
+        mem_mb=4000,
+        runtime=eeg_runtime(10, 200, bytes_per_sample=4),
+    conda:
+        "../../envs/eeg.yaml"
+    shell:
+        "e2h eeg dataset-report --config-json {params.cfg} --subject {wildcards.subject}"
+        " --bids-root {params.bids_root} {params.truth} --out {output} > {log} 2>&1"
 
 
 rule preprocess_run:
@@ -23,7 +50,7 @@ rule preprocess_run:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h preprocess-run --config-json {params.cfg} --bids-root {params.bids_root}"
+        "e2h eeg preprocess-run --config-json {params.cfg} --bids-root {params.bids_root}"
         " --subject {wildcards.subject} --recording {wildcards.recording}"
         " --out-fif {output.fif} --out-events {output.events} --out-summary {output.summary}"
         " > {log} 2>&1"
@@ -53,7 +80,7 @@ rule clean_subject:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h clean-subject --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h eeg clean-subject --config-json {params.cfg} --subject {wildcards.subject}"
         " --runs {input.runs} --out-dir {params.out_dir} > {log} 2>&1"
 
 
@@ -82,7 +109,7 @@ rule validate_preprocessing:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h validate-preprocessing --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h eeg validate --config-json {params.cfg} --subject {wildcards.subject}"
         " --bids-root {params.bids_root} --truth-dir {input.truth} --eeg-dir {params.eeg_dir}"
         " --out {output.validation} --fragment {output.report} > {log} 2>&1"
 
@@ -106,5 +133,5 @@ rule preprocessing_table:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h preprocessing-table --config-json {params.cfg} --inputs {input} --out {output}"
+        "e2h eeg validation-table --config-json {params.cfg} --inputs {input} --out {output}"
         " > {log} 2>&1"

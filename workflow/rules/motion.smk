@@ -1,16 +1,8 @@
 # Human motion in, robot motion out (synthetic keyword library / AMASS / BVH → retargeted robot
-# clips). Rules are added with the motion stage; motion_targets() lists what `all` needs.
+# clips), keyword → generated motion (tokenizer + LM), the motion judge. motion_targets() and
+# generation_targets() list what `all` needs; MOTION_CLIPS and MOTION_BATCHES come from common.smk.
 
 from functools import partial
-
-from e2h.motion.sources import clip_batches, motion_clips
-
-try:
-    MOTION_CLIPS = motion_clips(config, PATHS.synth_motion_dir)
-except ConfigError as err:  # one line naming the key, no traceback
-    raise WorkflowError(str(err)) from None
-# Clips are imported and retargeted in batches (motion.batch_size): start-up paid once per job.
-MOTION_BATCHES = clip_batches(MOTION_CLIPS, config["motion"]["batch_size"])
 
 
 wildcard_constraints:
@@ -20,28 +12,6 @@ wildcard_constraints:
 # Called by all_targets() in common.smk (a partial, not a def: snakemake --lint wants no
 # functions beside rules).
 motion_targets = partial(PATHS.motion_targets, sorted(MOTION_CLIPS))
-
-
-rule synthesize_motion:
-    output:
-        [MOTION_CLIPS[c].path for c in sorted(MOTION_CLIPS)]
-        if config["motion"]["source"] == "synthetic"
-        else [],
-    params:
-        cfg=stage_config("vocabulary", "motion"),
-        out_dir=PATHS.synth_motion_dir,
-    log:
-        "logs/synthesize_motion.log",
-    benchmark:
-        "benchmarks/synthesize_motion.tsv"
-    threads: 1
-    resources:
-        mem_mb=500,
-        runtime=_minutes(5, 0.05, len(MOTION_CLIPS)),
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h synth-motion --config-json {params.cfg} --out-dir {params.out_dir} > {log} 2>&1"
 
 
 # One import_motion_<batch> and one retarget_<batch> rule per batch of clips (outputs must be
@@ -70,7 +40,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            "e2h import-motion --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
+            "e2h motion import --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
 
     rule:
         name:
@@ -95,7 +65,7 @@ for _batch, _clips in MOTION_BATCHES.items():
         conda:
             "../../envs/motion.yaml"
         shell:
-            "e2h retarget --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
+            "e2h motion retarget --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
 
 
 rule retarget_summary:
@@ -116,7 +86,7 @@ rule retarget_summary:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h retarget-summary --config-json {params.cfg} --metrics {input} --out {output}"
+        "e2h motion retarget-summary --config-json {params.cfg} --metrics {input} --out {output}"
         " > {log} 2>&1"
 
 
@@ -149,7 +119,7 @@ rule motion_training_set:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h motion-training-set --config-json {params.cfg} --library {input}"
+        "e2h motion training-set --config-json {params.cfg} --library {input}"
         " --out {output} > {log} 2>&1"
 
 
@@ -172,7 +142,7 @@ rule train_motion_tokenizer:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h train-motion-tokenizer --config-json {params.cfg} --training-set {input}"
+        "e2h motion train-tokenizer --config-json {params.cfg} --training-set {input}"
         " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
 
 
@@ -196,7 +166,7 @@ rule train_motion_lm:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h train-motion-lm --config-json {params.cfg} --training-set {input.training}"
+        "e2h motion train-lm --config-json {params.cfg} --training-set {input.training}"
         " --tokenizer {input.tokenizer} --out {output.model} --summary {output.summary}"
         " --threads {threads} > {log} 2>&1"
 
@@ -220,7 +190,7 @@ rule train_motion_judge:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h train-motion-judge --config-json {params.cfg} --training-set {input}"
+        "e2h motion train-judge --config-json {params.cfg} --training-set {input}"
         " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
 
 
@@ -246,7 +216,7 @@ rule generate_motion:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h generate-motion --config-json {params.cfg} --tokenizer {input.tokenizer}"
+        "e2h motion generate --config-json {params.cfg} --tokenizer {input.tokenizer}"
         " --lm {input.lm} --out-dir {params.out_dir} --robot-out-dir {params.robot_dir}"
         " --threads {threads} > {log} 2>&1"
 
@@ -277,7 +247,7 @@ rule evaluate_motion_generation:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h evaluate-motion-generation --config-json {params.cfg}"
+        "e2h motion evaluate-generation --config-json {params.cfg}"
         " --training-set {input.training} --tokenizer {input.tokenizer} --judge {input.judge}"
         " --library {input.library} --generated {input.generated}"
         " --robot-library {input.robot_library} --robot-generated {input.robot_generated}"
@@ -304,5 +274,5 @@ rule motion_generation_report:
     conda:
         "../../envs/motion.yaml"
     shell:
-        "e2h motion-generation-report --generated {input.generated} --library {input.library}"
+        "e2h motion generation-report --generated {input.generated} --library {input.library}"
         " --table {input.table} --out {output} > {log} 2>&1"

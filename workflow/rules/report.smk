@@ -20,7 +20,7 @@ rule subject_report:
     conda:
         "../../envs/report.yaml"
     shell:
-        "e2h subject-report --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h report subject --config-json {params.cfg} --subject {wildcards.subject}"
         " --fragments {input} --out {output} > {log} 2>&1"
 
 
@@ -48,7 +48,7 @@ rule summary_report:
     conda:
         "../../envs/report.yaml"
     shell:
-        "e2h summary-report --config-json {params.cfg} --accuracy-table {input.accuracy}"
+        "e2h report summary --config-json {params.cfg} --accuracy-table {input.accuracy}"
         " --closed-loop-summary {input.closed_loop} --closed-loop-curve {input.curve}"
         " --generation-eval {input.generation} --control-evals {input.control}"
         " --subjects {params.subjects} --out {output} > {log} 2>&1"

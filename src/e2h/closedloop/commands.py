@@ -1,4 +1,4 @@
-"""The closed-loop stage's commands: ``e2h execute-motions | closed-loop | closed-loop-summary``.
+"""The closed-loop stage's commands: ``e2h closedloop execute | closed-loop | closed-loop-summary``.
 
 Each logs one MLflow run (:func:`e2h.tracking.log_run`).
 """
@@ -18,12 +18,13 @@ import numpy as np
 from e2h.cli_args import add_config_argument
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path, write_json
+from e2h.robot.clip import RobotClip
 
 log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("execute-motions", help="execute every generated robot clip with "
+    p = subparsers.add_parser("execute", help="execute every generated robot clip with "
                               "the control policy in MuJoCo and judge the executed motion")
     add_config_argument(p)
     p.add_argument("--clips", required=True, type=Path, nargs="+",
@@ -39,7 +40,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--latency", required=True, type=Path, help="generation latency json")
     p.set_defaults(func=run_execute_motions)
 
-    p = subparsers.add_parser("closed-loop", help="closed-loop episodes of one subject × "
+    p = subparsers.add_parser("episodes", help="closed-loop episodes of one subject × "
                               "vocabulary × strategy, for every configured decoder")
     add_config_argument(p)
     p.add_argument("--subject", required=True)
@@ -53,7 +54,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path)
     p.set_defaults(func=run_closed_loop)
 
-    p = subparsers.add_parser("closed-loop-summary", help="success within the budget per "
+    p = subparsers.add_parser("summary", help="success within the budget per "
                               "subject, vocabulary, strategy and decoder (+ mean)")
     add_config_argument(p)
     p.add_argument("--results", required=True, type=Path, nargs="+")
@@ -77,13 +78,7 @@ def _named_dirs(values: Sequence[str], flag: str) -> dict[str, Path]:
 
 def clip_keyword(path: Path) -> str:
     """The ``keyword`` field of a robot clip npz."""
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            return str(npz["keyword"])
-    except (OSError, ValueError) as err:
-        raise E2HInputError(path, "<file>", f"not a readable robot clip ({err})") from None
-    except KeyError:
-        raise E2HInputError(path, "keyword", "missing key in robot clip") from None
+    return RobotClip.load(path, require=("keyword",)).keyword
 
 
 def policy_assignment(motions: Sequence[str], policies: Mapping[str, Sequence[str]]
@@ -109,14 +104,14 @@ def run_execute_motions(args: argparse.Namespace) -> int:
         generation_latency,
         measure_executions,
     )
-    from e2h.control import paths as cp
+    from e2h.control import clips as cp
     from e2h.control.commands import _sim_robot, _write_tsv, load_policy
     from e2h.control.env import TienKungEnv
     from e2h.control.reference import load_references
     from e2h.control.settings import seed_of
     from e2h.motion.generate import MotionGenerator, load_torch, settings
     from e2h.motion.judge import Judge
-    from e2h.motion.retarget import RobotKinematics
+    from e2h.robot.model import RobotModel
     from e2h.robot.spec import robot_spec_from_config
     from e2h.tracking import RunKey, log_run
 
@@ -136,7 +131,7 @@ def run_execute_motions(args: argparse.Namespace) -> int:
     dt = sim.sim_dt * int(settings_["env"]["decimation"])
     randomize = bool(settings_["eval"]["randomize"])
     judge = Judge.from_state(load_torch(args.judge))
-    kinematics = RobotKinematics.load(robot_spec_from_config(config))
+    kinematics = RobotModel.load(robot_spec_from_config(config))
     options = config.get("closedloop", {})
     start = time.perf_counter()
     args.out_dir.mkdir(parents=True, exist_ok=True)

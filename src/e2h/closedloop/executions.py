@@ -5,7 +5,7 @@ executed ``rollouts`` times by the control policy that executes the keyword (the
 it, else the default policy: one policy for keywords it never saw is what a deployed robot
 has), with the evaluation's randomisation on, from the clip's first frame until the clip ends or
 the robot falls. The executed joint trajectory is saved as a robot clip (``qpos`` at the policy
-rate) and judged through the same path as ``e2h judge-motion --robot``.
+rate) and judged through the same path as ``e2h motion judge --robot``.
 
 Each generated robot clip is also judged as it is (controller ``kinematic``: no physics, no
 fall), so the summary can separate what the controller loses from what decoding and generation
@@ -29,6 +29,7 @@ import numpy as np
 import pandas as pd
 
 from e2h.errors import E2HInputError
+from e2h.robot.clip import RobotClip
 
 EXECUTION_COLUMNS = ("controller", "keyword", "clip", "rollout", "policy",
                      "policy_trained_on_keyword", "fell", "executed_s", "clip_s", "judged",
@@ -66,12 +67,8 @@ def rollout_qpos(env, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: 
 
 def save_executed(path: Path, qpos: np.ndarray, fps: float, keyword: str, name: str,
                   robot: str, fell: bool) -> None:
-    from e2h.io_utils import atomic_path
-
-    with atomic_path(path) as tmp:
-        np.savez(tmp, qpos=qpos, fps=np.float64(fps), keyword=np.str_(keyword),
-                 name=np.str_(name), robot=np.str_(robot), source=np.str_("executed"),
-                 fell=np.bool_(fell))
+    RobotClip(qpos=qpos, fps=fps, keyword=keyword, name=name, robot=robot, source="executed",
+              extras={"fell": np.bool_(fell)}).save(path)
 
 
 def judge_file(judge, robot_kinematics, path: Path) -> tuple[str, np.ndarray]:

@@ -16,6 +16,7 @@ import numpy as np
 import pandas as pd
 
 from e2h.cli_args import add_config_argument
+from e2h.robot.clip import RobotClip
 
 log = logging.getLogger(__name__)
 
@@ -30,7 +31,7 @@ PERCENT_COLUMNS = ("success within budget", "attempt top-1", "first-attempt top-
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("closed-loop-report", help="closed-loop section of a subject's "
+    p = subparsers.add_parser("report", help="closed-loop section of a subject's "
                               "report (results, success vs budget, renders of attempts)")
     add_config_argument(p)
     p.add_argument("--subject", required=True)
@@ -94,7 +95,7 @@ def subject_table(results: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
 def run_closed_loop_report(args: argparse.Namespace) -> int:
     os.environ.setdefault("MUJOCO_GL", "egl")
     from e2h.closedloop.commands import plot_success_curves
-    from e2h.report import ReportFragment
+    from e2h.reporting import ReportFragment
 
     results = [json.loads(p.read_text()) for p in args.results]
     fragment = ReportFragment("Closed loop", order=80)
@@ -150,8 +151,7 @@ def add_attempt_renders(fragment, chosen: tuple[dict, dict, str], args: argparse
                                   f"attempt{attempt['index']}", f"Attempt {attempt['index'] + 1}")
                 continue
             path = args.trajectories / attempt["file"]
-            with np.load(path, allow_pickle=False) as npz:
-                qpos = npz["qpos"]
+            qpos = RobotClip.load(path).qpos
             frames = playback_frames(qpos, model, renderer, n_frames)
             strip = tmp / f"attempt{attempt['index']}.png"
             Image.fromarray(np.concatenate(frames, axis=1)).save(strip)

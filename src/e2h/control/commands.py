@@ -1,5 +1,5 @@
-"""The control stage's commands: ``e2h check-references | feasible-references | train-policy |
-evaluate-policy | render-policy``. Each logs one MLflow run (:func:`e2h.tracking.log_run`)."""
+"""``e2h control check-references | feasible-references | train | evaluate | release |
+render``. Each logs one MLflow run (:func:`e2h.tracking.log_run`)."""
 
 from __future__ import annotations
 
@@ -46,7 +46,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--summary", required=True, type=Path, help="per-clip table (tsv)")
     p.set_defaults(func=run_feasible_references)
 
-    p = subparsers.add_parser("train-policy", help="train a tracking policy (SB3 PPO + AMP)")
+    p = subparsers.add_parser("train", help="train a tracking policy (SB3 PPO + AMP)")
     add_config_argument(p)
     p.add_argument("--name", required=True)
     p.add_argument("--clips", required=True, type=Path, nargs="+")
@@ -58,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "(as control.ppo.resume: true)")
     p.set_defaults(func=run_train_policy)
 
-    p = subparsers.add_parser("evaluate-policy", help="eval table per keyword: policy vs the "
+    p = subparsers.add_parser("evaluate", help="eval table per keyword: policy vs the "
                               "open-loop replay baseline")
     add_config_argument(p)
     p.add_argument("--name", required=True)
@@ -75,7 +75,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
 
-    p = subparsers.add_parser("release-policy", help="copy a trained policy to a release folder "
+    p = subparsers.add_parser("release", help="copy a trained policy to a release folder "
                               "with its manifest (command, commit, config hash, specs, eval)")
     add_config_argument(p)
     p.add_argument("--policy-dir", required=True, type=Path)
@@ -87,7 +87,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "checkout's HEAD)")
     p.set_defaults(func=run_release_policy)
 
-    p = subparsers.add_parser("render-policy", help="offscreen render of a policy on one clip "
+    p = subparsers.add_parser("render", help="offscreen render of a policy on one clip "
                               "(GIF + frame strip)")
     add_config_argument(p)
     p.add_argument("--name", required=True)
@@ -111,13 +111,13 @@ def _fmt(value) -> str:
 
 
 def _sim_robot(config):
-    from e2h.control.robot import SimRobot
     from e2h.control.settings import control_settings
+    from e2h.robot.model import RobotModel
     from e2h.robot.spec import robot_spec_from_config
 
     settings = control_settings(config)
     spec = robot_spec_from_config(config)
-    sim = SimRobot.load(spec, float(settings["env"]["sim_dt"]))
+    sim = RobotModel.load(spec, float(settings["env"]["sim_dt"]))
     return settings, spec, sim
 
 
@@ -325,7 +325,7 @@ def run_render_policy(args: argparse.Namespace) -> int:
             env, lambda obs: model.predict(obs, deterministic=True)[0], 0,
             seed_of(args.config, 17), int(rcfg["fps"]), float(rcfg["max_seconds"]))
     except NoGLError as err:
-        print(f"e2h render-policy: error: {err}", file=sys.stderr)
+        print(f"e2h control render: error: {err}", file=sys.stderr)
         return 3
     finally:
         env.close()

@@ -43,14 +43,9 @@ import numpy as np
 
 from e2h.control import rewards as R
 from e2h.control.reference import Reference, annotate, load_references
-from e2h.control.robot import (
-    SimRobot,
-    amp_state,
-    amp_state_dim,
-    foot_contacts,
-    root_rotation,
-)
 from e2h.control.settings import DEFAULTS, _merge
+from e2h.control.state import amp_state, amp_state_dim, foot_contacts, root_rotation
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec, tienkung_lite
 
 ENV_ID = "E2H-TienKung-v0"
@@ -79,7 +74,7 @@ class _RefArrays:
                             # relative columns (root position, heading sin/cos) left zero
 
 
-def stand_reference(robot: SimRobot, dt: float, seconds: float = 4.0) -> Reference:
+def stand_reference(robot: RobotModel, dt: float, seconds: float = 4.0) -> Reference:
     """A still reference at the default stand (used when no clip is given)."""
     qpos = robot.default_qpos()
     qpos[2] = robot.model.key_qpos[0, 2] if robot.model.nkey else qpos[2]
@@ -91,7 +86,7 @@ def stand_reference(robot: SimRobot, dt: float, seconds: float = 4.0) -> Referen
                      contacts=np.ones((n, 2), bool), keypoints=keypoints, amp=feats)
 
 
-def is_fall(data: mujoco.MjData, robot: SimRobot, ref_qpos: np.ndarray,
+def is_fall(data: mujoco.MjData, robot: RobotModel, ref_qpos: np.ndarray,
             cfg: Mapping[str, Any], other_contact: bool | None = None) -> bool:
     """Fall = the root below ``fall_height_m`` (unless the reference itself is that low: then
     0.25 m below the reference), the base tilted more than ``max_tilt_deg`` away from the
@@ -145,7 +140,7 @@ class TienKungEnv(gym.Env):
         if env["action_mode"] not in ("residual", "absolute"):
             raise ValueError(f"control.env.action_mode: {env['action_mode']!r} is not "
                              "residual or absolute")
-        self.robot = SimRobot.load(spec or tienkung_lite(), float(env["sim_dt"]))
+        self.robot = RobotModel.load(spec or tienkung_lite(), float(env["sim_dt"]))
         self.model = self.robot.model
         self.data = mujoco.MjData(self.model)
         self.decimation = int(env["decimation"])

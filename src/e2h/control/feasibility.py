@@ -26,9 +26,10 @@ import numpy as np
 
 from e2h.control.env import is_fall
 from e2h.control.reference import Reference, annotate
-from e2h.control.robot import SimRobot, foot_contacts, root_rotation
 from e2h.control.settings import DEFAULTS, _merge
-from e2h.io_utils import atomic_path
+from e2h.control.state import foot_contacts, root_rotation
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
 
 MIN_KEEP_S = 0.5
 
@@ -43,7 +44,7 @@ class FeasibleResult:
     metrics: dict[str, Any]
 
 
-def execute(robot: SimRobot, ref: Reference, targets: np.ndarray, alpha: float,
+def execute(robot: RobotModel, ref: Reference, targets: np.ndarray, alpha: float,
             cfg: Mapping[str, Any], env_cfg: Mapping[str, Any], decimation: int
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None, float]:
     """Run one pass; returns executed qpos, qvel, contacts, the fall frame (or None) and the
@@ -84,7 +85,7 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values)) if values else 0.0
 
 
-def make_feasible(robot: SimRobot, ref: Reference, settings: Mapping[str, Any],
+def make_feasible(robot: RobotModel, ref: Reference, settings: Mapping[str, Any],
                   decimation: int) -> FeasibleResult:
     settings = _merge(DEFAULTS, settings)
     cfg, env_cfg = settings["feasibility"], settings["env"]
@@ -126,7 +127,7 @@ def make_feasible(robot: SimRobot, ref: Reference, settings: Mapping[str, Any],
                           metrics=metrics)
 
 
-def departure(robot: SimRobot, ref: Reference, qpos: np.ndarray, qvel: np.ndarray
+def departure(robot: RobotModel, ref: Reference, qpos: np.ndarray, qvel: np.ndarray
               ) -> dict[str, float]:
     """How far an executed trajectory is from the kinematic reference over its frames."""
     n = len(qpos)
@@ -149,13 +150,11 @@ def departure(robot: SimRobot, ref: Reference, qpos: np.ndarray, qvel: np.ndarra
 def save_feasible(result: FeasibleResult, path: Path | str, robot_name: str) -> None:
     """The executed trajectory as a robot clip at the control rate (``source: feasible``)."""
     ref = result.reference
-    with atomic_path(path) as tmp:
-        np.savez(tmp, qpos=result.qpos.reshape(-1, ref.qpos.shape[1]),
-                 qvel=result.qvel.reshape(-1, ref.qvel.shape[1]),
-                 contacts=result.contacts.reshape(-1, 2), fps=np.float64(1.0 / ref.dt),
-                 keyword=np.str_(ref.keyword), robot=np.str_(robot_name),
-                 name=np.str_(ref.name), source=np.str_("feasible"),
-                 survived=np.bool_(result.survived))
+    RobotClip(qpos=result.qpos.reshape(-1, ref.qpos.shape[1]),
+              qvel=result.qvel.reshape(-1, ref.qvel.shape[1]),
+              contacts=result.contacts.reshape(-1, 2), fps=1.0 / ref.dt, keyword=ref.keyword,
+              robot=robot_name, name=ref.name, source="feasible",
+              extras={"survived": np.bool_(result.survived)}).save(path)
 
 
 def summarize(rows: list[Mapping[str, Any]]) -> dict[str, float]:

@@ -30,7 +30,7 @@ import mujoco
 import numpy as np
 
 from e2h.control.reference import read_robot_clip
-from e2h.control.robot import SimRobot
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec
 
 GRAVITY = 9.81
@@ -39,7 +39,7 @@ GRAVITY = 9.81
 class PinocchioRobot:
     """Pinocchio model of the MJCF plus the MuJoCo ↔ pinocchio index maps."""
 
-    def __init__(self, spec: RobotSpec, sim: SimRobot):
+    def __init__(self, spec: RobotSpec, sim: RobotModel):
         import pinocchio as pin
 
         self.pin = pin
@@ -100,9 +100,9 @@ def check_clip(path: Path | str, pr: PinocchioRobot, settings: Mapping[str, Any]
 
     pin, model, data = pr.pin, pr.model, pr.data
     clip = read_robot_clip(path, pr.sim)
-    dt = 1.0 / float(clip["fps"])
-    contacts = np.asarray(clip["contacts"], bool)
-    qs = np.array([pr.configuration(q) for q in clip["qpos"]])
+    dt = 1.0 / clip.fps
+    contacts = clip.contacts
+    qs = np.array([pr.configuration(q) for q in clip.qpos])
     vs, accs = finite_differences(pr, qs, dt)
     mu = float(settings.get("friction", 1.0))
     T = len(qs)
@@ -164,7 +164,7 @@ def check_clip(path: Path | str, pr: PinocchioRobot, settings: Mapping[str, Any]
     worst = int(np.argmax(peak))
     n_stance = int(stance.sum())
     return {
-        "clip": Path(path).stem, "keyword": str(clip["keyword"]), "n_frames": T,
+        "clip": Path(path).stem, "keyword": clip.keyword, "n_frames": T,
         "peak_torque_ratio": float(peak.max()),
         "worst_joint": pr.sim.spec.joints[worst],
         "torque_over_limit_frac": float((ratio > 1.0).any(axis=1).mean()),

@@ -1,6 +1,6 @@
 """Robot reference clips at the policy rate: validated, resampled, with keypoints and AMP features.
 
-A robot clip (``results/motion/robot/{clip}.npz``, see :mod:`e2h.motion.retarget`) is resampled
+A robot clip (``results/motion/robot/{clip}.npz``, :mod:`e2h.robot.clip`) is resampled
 from its ``fps`` to the control step ``dt`` (linear interpolation of positions and velocities,
 normalised linear interpolation of the root quaternion). Forward kinematics then gives the world
 positions of the keypoint sites and the AMP state features of every frame.
@@ -15,8 +15,10 @@ from pathlib import Path
 import mujoco
 import numpy as np
 
-from e2h.control.robot import SimRobot, amp_state
+from e2h.control.state import amp_state
 from e2h.errors import E2HInputError
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
 
 
 @dataclass
@@ -40,42 +42,15 @@ class Reference:
         return (self.n_frames - 1) * self.dt
 
 
-def read_robot_clip(path: Path | str, robot: SimRobot) -> dict[str, np.ndarray]:
-    """Load and validate a robot clip npz against the robot; errors name the file and field."""
-    path = Path(path)
-    if not path.is_file():
-        raise E2HInputError(path, "<file>", "robot clip does not exist")
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            clip = {k: npz[k] for k in npz.files}
-    except (OSError, ValueError) as err:
-        raise E2HInputError(path, "<file>", f"not a readable npz ({err})") from None
-    for key in ("qpos", "qvel", "contacts", "fps", "keyword"):
-        if key not in clip:
-            raise E2HInputError(path, key, "missing")
-    nq, nv = robot.model.nq, robot.model.nv
-    qpos, qvel = np.asarray(clip["qpos"], float), np.asarray(clip["qvel"], float)
-    if qpos.ndim != 2 or qpos.shape[1] != nq or len(qpos) < 2:
-        raise E2HInputError(path, "qpos", f"shape {qpos.shape}, expected (T>=2, {nq})")
-    if qvel.shape != (len(qpos), nv):
-        raise E2HInputError(path, "qvel", f"shape {qvel.shape}, expected ({len(qpos)}, {nv})")
-    if clip["contacts"].shape != (len(qpos), 2):
-        raise E2HInputError(path, "contacts", f"shape {clip['contacts'].shape}, expected "
-                                              f"({len(qpos)}, 2)")
-    if not (np.isfinite(qpos).all() and np.isfinite(qvel).all()):
-        raise E2HInputError(path, "qpos", "non-finite values")
-    fps = float(clip["fps"])
-    if not fps > 0:
-        raise E2HInputError(path, "fps", f"{fps} is not positive")
-    if "robot" in clip and str(clip["robot"]) != robot.spec.name:
-        raise E2HInputError(path, "robot", f"{clip['robot']!s} is not {robot.spec.name}")
-    clip["qpos"], clip["qvel"], clip["fps"] = qpos, qvel, fps
-    return clip
+def read_robot_clip(path: Path | str, robot: RobotModel) -> RobotClip:
+    """A robot clip validated for control: qvel and contacts present, at least 2 frames, this
+    robot's widths and name; errors name the file and field."""
+    return RobotClip.load(path, robot, require=("qvel", "contacts", "keyword"), min_frames=2)
 
 
-def resample(clip: dict[str, np.ndarray], dt: float) -> tuple[np.ndarray, ...]:
+def resample(clip: RobotClip, dt: float) -> tuple[np.ndarray, ...]:
     """(qpos, qvel, contacts) of a clip at time step ``dt``."""
-    qpos, qvel, fps = clip["qpos"], clip["qvel"], float(clip["fps"])
+    qpos, qvel, fps = clip.qpos, clip.qvel, clip.fps
     src_t = np.arange(len(qpos)) / fps
     new_t = np.arange(0.0, src_t[-1] + 1e-9, dt)
     pos = np.stack([np.interp(new_t, src_t, qpos[:, j]) for j in range(qpos.shape[1])], axis=1)
@@ -87,11 +62,11 @@ def resample(clip: dict[str, np.ndarray], dt: float) -> tuple[np.ndarray, ...]:
     pos[:, 3:7] /= np.linalg.norm(pos[:, 3:7], axis=1, keepdims=True)
     vel = np.stack([np.interp(new_t, src_t, qvel[:, j]) for j in range(qvel.shape[1])], axis=1)
     idx = np.clip(np.round(new_t * fps).astype(int), 0, len(qpos) - 1)
-    contacts = np.asarray(clip["contacts"], bool)[idx]
+    contacts = clip.contacts[idx]
     return pos, vel, contacts
 
 
-def annotate(robot: SimRobot, qpos: np.ndarray, qvel: np.ndarray
+def annotate(robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray
              ) -> tuple[np.ndarray, np.ndarray]:
     """Keypoint world positions (T, K, 3) and AMP features (T, F) of a trajectory."""
     data = mujoco.MjData(robot.model)
@@ -105,22 +80,22 @@ def annotate(robot: SimRobot, qpos: np.ndarray, qvel: np.ndarray
     return np.asarray(keypoints), np.asarray(feats)
 
 
-def load_reference(path: Path | str, robot: SimRobot, dt: float) -> Reference:
+def load_reference(path: Path | str, robot: RobotModel, dt: float) -> Reference:
     clip = read_robot_clip(path, robot)
-    if abs(float(clip["fps"]) * dt - 1.0) < 1e-9:
-        qpos, qvel, contacts = clip["qpos"], clip["qvel"], np.asarray(clip["contacts"], bool)
+    if abs(clip.fps * dt - 1.0) < 1e-9:
+        qpos, qvel, contacts = clip.qpos, clip.qvel, clip.contacts
     else:
         qpos, qvel, contacts = resample(clip, dt)
     if len(qpos) < 3:
         raise E2HInputError(path, "qpos", f"clip shorter than 3 control steps of {dt} s")
     keypoints, feats = annotate(robot, qpos, qvel)
-    name = str(clip["name"]) if "name" in clip else Path(path).stem
-    source = str(clip["source"]) if "source" in clip else "kinematic"
-    return Reference(name=name, keyword=str(clip["keyword"]), dt=dt, qpos=qpos, qvel=qvel,
+    name = clip.name or Path(path).stem
+    source = clip.source or "kinematic"
+    return Reference(name=name, keyword=clip.keyword, dt=dt, qpos=qpos, qvel=qvel,
                      contacts=contacts, keypoints=keypoints, amp=feats, source=source)
 
 
-def load_references(paths: Sequence[Path | str], robot: SimRobot, dt: float) -> list[Reference]:
+def load_references(paths: Sequence[Path | str], robot: RobotModel, dt: float) -> list[Reference]:
     if not paths:
         raise ValueError("no reference clips given")
     return [load_reference(p, robot, dt) for p in paths]

@@ -1,7 +1,7 @@
 """Offscreen MuJoCo rendering of a controller executing a clip → animated GIF + a frame strip PNG.
 
 Needs an OpenGL platform for MuJoCo: ``MUJOCO_GL=egl`` (GPU or Mesa's EGL) or ``osmesa``; set it
-before MuJoCo is imported (the ``e2h render-policy`` command sets ``egl`` when unset). Without one,
+before MuJoCo is imported (the ``e2h control render`` command sets ``egl`` when unset). Without one,
 :func:`check_gl` raises a clear error naming the variable.
 """
 

@@ -31,9 +31,10 @@ from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv,
 from e2h.control.env import TienKungEnv, observation_spec
 from e2h.control.expert import expert_pairs
 from e2h.control.reference import Reference, load_references
-from e2h.control.robot import SimRobot
 from e2h.control.settings import control_settings, seed_of
 from e2h.io_utils import atomic_path, write_json
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec, robot_spec_from_config
 
 
@@ -165,8 +166,7 @@ class CurveCallback(BaseCallback):
 
 
 def _n_frames(path: Path | str) -> int:
-    with np.load(path, allow_pickle=False) as npz:
-        return len(npz["qpos"]) if "qpos" in npz.files else 0
+    return RobotClip.load(path, min_frames=0).n_frames
 
 
 def build_model(venv: VecEnv, settings: Mapping[str, Any], seed: int,
@@ -217,7 +217,7 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
     env_cfg = settings["env"]
     ppo = settings["ppo"]
     dt = float(env_cfg["sim_dt"]) * int(env_cfg["decimation"])
-    loader = SimRobot.load(spec, float(env_cfg["sim_dt"]))
+    loader = RobotModel.load(spec, float(env_cfg["sim_dt"]))
     references = load_references(list(clip_paths), loader, dt)
     seed = seed_of(config, 11, salt)
     use_amp = bool(settings["amp"]["enabled"])

@@ -1,4 +1,4 @@
-"""``e2h features``, ``e2h decode`` and ``e2h accuracy-table``: the decoder stage's entry points."""
+"""``e2h decode features | train | accuracy-table``: the decoder stage's entry points."""
 
 from __future__ import annotations
 
@@ -18,7 +18,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="features.npz to write")
     p.set_defaults(func=run_features)
 
-    p = subparsers.add_parser("decode", help="cross-validate decoders on one subject × vocabulary")
+    p = subparsers.add_parser("train", help="cross-validate decoders on one subject × vocabulary")
     add_config_argument(p)
     p.add_argument("--features", required=True, type=Path)
     p.add_argument("--decoders", required=True, nargs="+",
@@ -63,7 +63,7 @@ def run_features(args: argparse.Namespace) -> int:
         features.save(tmp)
     from e2h.tracking import RunKey, log_run
 
-    log_run(args.config, RunKey("eeg_features", subject=subject_from_path(args.out)),
+    log_run(args.config, RunKey("decode_features", subject=subject_from_path(args.out)),
             params={"raw": args.raw, "events": args.events, "out": args.out,
                     "shape_X": "x".join(map(str, features.X.shape)),
                     "features_config": json.dumps(args.config["features"], sort_keys=True)},

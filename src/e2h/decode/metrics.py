@@ -9,6 +9,8 @@ from typing import TYPE_CHECKING
 import numpy as np
 import pandas as pd
 
+from e2h.scoring import top_k_accuracy
+
 if TYPE_CHECKING:
     from matplotlib.figure import Figure
 
@@ -16,13 +18,6 @@ __all__ = ["top_k_accuracy", "probability_matrix", "summarize", "confusion_table
            "confusion_figure", "plot_confusion", "plot_learning_curves", "accuracy_table"]
 
 PROBA_PREFIX = "p_"
-
-
-def top_k_accuracy(proba: np.ndarray, y: np.ndarray, k: int) -> float:
-    """Share of rows whose true class index ``y`` is among the ``k`` largest probabilities."""
-    k = min(k, proba.shape[1])
-    top = np.argsort(-proba, axis=1)[:, :k]
-    return float(np.mean(np.any(top == y[:, None], axis=1)))
 
 
 def probability_matrix(predictions: pd.DataFrame) -> tuple[np.ndarray, np.ndarray, list[str]]:

@@ -1,16 +1,16 @@
 """Decoding section of the per-subject report: accuracies, confusion matrices, learning curves.
 
 Input: the decoder stage's result folders of one subject (``results/eeg/sub-XX/vocab-V/DECODER/``
-with ``metrics.json``, ``predictions.tsv`` and ``learning_curves.png``, as ``e2h decode`` writes
-them) and, for synthetic data, the oracle table (``oracle_accuracy.tsv``: subject, vocab, top1,
-top3[, n_trials]). Output: one :class:`~e2h.report.ReportFragment` titled "Decoding" with
+with ``metrics.json``, ``predictions.tsv`` and ``learning_curves.png``, as ``e2h decode train``
+writes them) and, for synthetic data, the oracle table (``oracle_accuracy.tsv``: subject, vocab,
+top1, top3[, n_trials]). Output: one :class:`~e2h.report.ReportFragment` titled "Decoding" with
 
 * a table of held-out top-1/top-3 per decoder for 6 and 24 words, with trial counts, the split
   kind, the chance level (from ``metrics.json``) and the oracle row when given;
 * per vocabulary, the confusion matrix of the Conformer and of the best other decoder (by top-1),
   re-plotted from ``predictions.tsv``;
 * per vocabulary, the Conformer's learning curves (``learning_curves.png``: the per-epoch history
-  is not kept on disk by ``e2h decode``, only this figure).
+  is not kept on disk by ``e2h decode train``, only this figure).
 
 Reading and checking the files happens in the ``read_*`` functions; the rest is pure.
 """
@@ -28,7 +28,7 @@ import pandas as pd
 
 from e2h.cli_args import add_config_argument
 from e2h.errors import E2HInputError
-from e2h.report import ReportFragment
+from e2h.reporting import ReportFragment
 
 TITLE = "Decoding"
 ORDER = 30  # after Dataset (10), Preprocessing (20) and Preprocessing vs ground truth (25)
@@ -66,7 +66,8 @@ def read_decoder_result(folder: Path | str) -> DecoderResult:
     """``folder/metrics.json`` of one decoder run; E2HInputError if missing or incomplete."""
     path = Path(folder) / "metrics.json"
     if not path.is_file():
-        raise E2HInputError(path, "metrics.json", "missing (run `e2h decode` for this folder)")
+        raise E2HInputError(path, "metrics.json",
+                            "missing (run `e2h decode train` for this folder)")
     try:
         metrics = json.loads(path.read_text())
     except json.JSONDecodeError as err:
@@ -118,10 +119,11 @@ def read_oracle(path: Path | str, subject: str) -> pd.DataFrame:
 
 
 def learning_curves_file(result: DecoderResult) -> Path:
-    """``learning_curves.png`` of a decoder folder (``e2h decode`` keeps no per-epoch table)."""
+    """``learning_curves.png`` of a decoder folder (``e2h decode train`` keeps no per-epoch
+    table)."""
     path = result.folder / LEARNING_CURVES
     if not path.is_file():
-        raise E2HInputError(path, LEARNING_CURVES, "missing (written by `e2h decode`)")
+        raise E2HInputError(path, LEARNING_CURVES, "missing (written by `e2h decode train`)")
     return path
 
 
@@ -294,7 +296,7 @@ def build_decoding_fragment(subject: str, decoder_dirs: Sequence[Path | str],
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("decoding-report", help="decoding report fragment for one subject")
+    p = subparsers.add_parser("report", help="decoding report fragment for one subject")
     add_config_argument(p)
     p.add_argument("--subject", required=True)
     p.add_argument("--decoder-dirs", required=True, nargs="+", type=Path,

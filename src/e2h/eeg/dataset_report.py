@@ -16,7 +16,7 @@ import numpy as np
 import pandas as pd
 
 from e2h.eeg.io import find_recordings, read_recording
-from e2h.report import ReportFragment
+from e2h.reporting import ReportFragment
 
 LEFT_CENTRAL = np.array([-0.055, 0.0, 0.075])  # m, head coordinates (near C3)
 

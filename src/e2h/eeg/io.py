@@ -32,6 +32,15 @@ def _require_dataset(bids_root: Path) -> None:
                             "missing: not a BIDS root")
 
 
+def recording_label(bids_path) -> str:
+    """``ses-01_task-x_run-01`` style label of a recording (its entities without the subject)."""
+    parts = [f"ses-{bids_path.session}" if bids_path.session else None,
+             f"task-{bids_path.task}" if bids_path.task else None,
+             f"acq-{bids_path.acquisition}" if bids_path.acquisition else None,
+             f"run-{bids_path.run}" if bids_path.run else None]
+    return "_".join(p for p in parts if p) or "rec"
+
+
 def list_subjects(bids_root: Path | str) -> list[str]:
     """Subject labels (without ``sub-``) of a BIDS dataset, sorted."""
     bids_root = Path(bids_root)

@@ -28,7 +28,7 @@ import numpy as np
 import pandas as pd
 
 from e2h.eeg.bad_channels import find_bad_channels
-from e2h.eeg.io import Recording, read_recording
+from e2h.eeg.io import Recording, read_recording, recording_label
 from e2h.eeg.line_noise import line_frequencies, remove_line_noise
 from e2h.errors import E2HInputError
 
@@ -43,15 +43,6 @@ class PreprocessedRun:
     raw: Any  # mne.io.RawArray, average-referenced, volts
     events: pd.DataFrame  # EVENT_COLUMNS, onset in s from the first sample
     summary: dict[str, Any] = field(default_factory=dict)
-
-
-def recording_label(bids_path) -> str:
-    """``ses-01_task-x_run-01`` style label of a recording (its entities without the subject)."""
-    parts = [f"ses-{bids_path.session}" if bids_path.session else None,
-             f"task-{bids_path.task}" if bids_path.task else None,
-             f"acq-{bids_path.acquisition}" if bids_path.acquisition else None,
-             f"run-{bids_path.run}" if bids_path.run else None]
-    return "_".join(p for p in parts if p) or "rec"
 
 
 def keyword_event_table(rec: Recording, label: str) -> pd.DataFrame:

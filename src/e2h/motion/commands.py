@@ -1,5 +1,4 @@
-"""The motion stage's commands: ``e2h synth-motion | import-motion | retarget |
-retarget-summary``."""
+"""``e2h motion import | retarget | retarget-summary``: the motion library and retargeting."""
 
 from __future__ import annotations
 
@@ -7,12 +6,11 @@ import argparse
 import csv
 import json
 import logging
-import time
 from pathlib import Path
 
 from e2h.cli_args import add_config_argument
 from e2h.io_utils import atomic_path, write_json
-from e2h.workflow_paths import WorkflowPaths
+from e2h.paths import WorkflowPaths
 
 log = logging.getLogger(__name__)
 
@@ -23,13 +21,7 @@ SUMMARY_COLUMNS = ("clip", "keyword", "n_frames", "kp_err_mean_cm", "kp_err_max_
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("synth-motion", help="write the synthetic keyword motion library "
-                              "(AMASS-format npz)")
-    add_config_argument(p)
-    p.add_argument("--out-dir", required=True, type=Path)
-    p.set_defaults(func=run_synth_motion)
-
-    p = subparsers.add_parser("import-motion", help="AMASS npz or BVH → common motion clips, "
+    p = subparsers.add_parser("import", help="AMASS npz or BVH → common motion clips, "
                               "one batch of the configured motion source")
     add_config_argument(p)
     p.add_argument("--batch", required=True,
@@ -49,24 +41,6 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_retarget_summary)
 
 
-def run_synth_motion(args: argparse.Namespace) -> int:
-    from e2h.synth.motion import synthesize_library
-
-    start = time.perf_counter()
-    paths = synthesize_library(args.config, args.out_dir)
-    log.info("wrote %d synthetic clips to %s in %.1f s", len(paths), args.out_dir,
-             time.perf_counter() - start)
-    from e2h.tracking import RunKey, log_run
-
-    log_run(args.config, RunKey("synthesize_motion"),
-            params={"out_dir": args.out_dir, "clips": " ".join(p.stem for p in paths),
-                    "synth_config": json.dumps((args.config.get("motion") or {}).get("synth")
-                                               or {}, sort_keys=True)},
-            metrics={"n_clips": len(paths),
-                     "size_mb": sum(p.stat().st_size for p in paths) / 2**20})
-    return 0
-
-
 def _batch(config: dict, label: str) -> tuple[WorkflowPaths, dict, list[str]]:
     """(paths, clip sources, the clip names of batch ``label``): the batching the DAG uses."""
     from e2h.errors import E2HInputError
@@ -82,7 +56,8 @@ def _batch(config: dict, label: str) -> tuple[WorkflowPaths, dict, list[str]]:
 
 
 def run_import_motion(args: argparse.Namespace) -> int:
-    from e2h.motion.io import read_amass, read_bvh, save_clip
+    from e2h.formats.motion_clip import save_clip
+    from e2h.motion.io import read_amass, read_bvh
 
     motion = args.config.get("motion") or {}
     paths, clips, names = _batch(args.config, args.batch)
@@ -113,11 +88,12 @@ def run_import_motion(args: argparse.Namespace) -> int:
 
 
 def run_retarget(args: argparse.Namespace) -> int:
-    from e2h.motion.retarget import RobotKinematics, retarget_settings
+    from e2h.motion.retarget import retarget_settings
+    from e2h.robot.model import RobotModel
     from e2h.robot.spec import robot_spec_from_config
 
     settings = retarget_settings(args.config)
-    robot = RobotKinematics.load(robot_spec_from_config(args.config))
+    robot = RobotModel.load(robot_spec_from_config(args.config))
     paths, _, names = _batch(args.config, args.batch)
     for name in names:
         retarget_one(args.config, settings, robot, paths.motion_library_clip(name),
@@ -129,27 +105,29 @@ def run_retarget(args: argparse.Namespace) -> int:
 def retarget_one(config: dict, settings: dict, robot, clip_path: Path, out: Path,
                  metrics_path: Path, figure: Path) -> None:
     """Retarget one human clip: robot clip, metrics json, figure strip and its MLflow run."""
+    from e2h.formats.motion_clip import load_clip
     from e2h.motion.evaluate import clip_metrics, figure_strip
-    from e2h.motion.io import load_clip
-    from e2h.motion.retarget import load_robot_clip, retarget_clip, save_robot_clip
+    from e2h.motion.retarget import retarget_clip
+    from e2h.robot.clip import RobotClip
     from e2h.tracking import RunKey, log_run
 
     human = load_clip(clip_path)
     result = retarget_clip(human, robot, settings)
-    save_robot_clip(result, out)
-    metrics = clip_metrics(load_robot_clip(out), robot)
+    result.clip.save(out)
+    saved = RobotClip.load(out, robot)
+    metrics = clip_metrics(saved, robot)
     metrics["throughput_fps"] = human.n_frames / max(result.ik_seconds, 1e-9)
-    metrics["scale"] = result.scale
-    payload = {"clip": human.name, "keyword": human.keyword, "robot": result.robot,
+    metrics["scale"] = float(saved.extras["scale"])
+    payload = {"clip": human.name, "keyword": human.keyword, "robot": saved.robot,
                "source": human.source, **metrics}
     write_json(metrics_path, payload)
-    figure_strip(human.joints, load_robot_clip(out), robot, figure,
+    figure_strip(human.joints, saved, robot, figure,
                  n_panels=int(settings["figure_frames"]),
-                 title=f"{human.name} ({human.keyword}): human (top) / {result.robot} (bottom)")
+                 title=f"{human.name} ({human.keyword}): human (top) / {saved.robot} (bottom)")
     log.info("%s: %s", human.name, {k: round(v, 3) for k, v in metrics.items()})
     log_run(config, RunKey(stage="retarget", keyword=human.keyword,
                            extra=(("clip", human.name),)),
-            params={k: v for k, v in settings.items()} | {"robot": result.robot,
+            params={k: v for k, v in settings.items()} | {"robot": saved.robot,
                                                             "source": human.source},
             metrics=metrics, artifacts=[metrics_path, figure])
 

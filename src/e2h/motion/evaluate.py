@@ -17,36 +17,36 @@ Metrics (all from the saved robot clip and the robot model):
 
 from __future__ import annotations
 
-from collections.abc import Mapping
 from pathlib import Path
 
 import numpy as np
 
-from e2h.motion.retarget import SIDES, RobotKinematics
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import SIDES, RobotModel
 
 VELOCITY_TOLERANCE = 1.01
 LIMIT_TOLERANCE_RAD = 1e-6
 
 
-def clip_metrics(robot_clip: Mapping[str, np.ndarray], robot: RobotKinematics) -> dict[str, float]:
-    """Metrics of one retargeted clip (dict from :func:`e2h.motion.retarget.load_robot_clip`)."""
-    qpos = np.asarray(robot_clip["qpos"])
-    qvel = np.asarray(robot_clip["qvel"])
-    contacts = np.asarray(robot_clip["contacts"], dtype=bool)
-    targets = np.asarray(robot_clip["targets"])
+def clip_metrics(robot_clip: RobotClip, robot: RobotModel) -> dict[str, float]:
+    """Metrics of one retargeted clip (it needs ``qvel``, ``contacts`` and ``targets``)."""
+    qpos = robot_clip.qpos
+    qvel = robot_clip.qvel
+    contacts = robot_clip.contacts
+    targets = np.asarray(robot_clip.targets)
     n_frames = len(qpos)
     keypoints = np.zeros_like(targets)
     soles = np.zeros((n_frames, 2, 4, 3))
     for t in range(n_frames):
         robot.forward(qpos[t])
-        keypoints[t] = robot.data.site_xpos[robot.site_ids]
+        keypoints[t] = robot.data.site_xpos[robot.keypoint_sites]
         for k, side in enumerate(SIDES):
-            soles[t, k] = robot.data.site_xpos[robot.sole_site_ids[side]]
+            soles[t, k] = robot.data.site_xpos[robot.sole_sites[side]]
     errors = np.linalg.norm(keypoints - targets, axis=-1)
-    hinges = qpos[:, robot.hinge_qpos]
-    violations = int(((hinges < robot.lower - LIMIT_TOLERANCE_RAD)
-                      | (hinges > robot.upper + LIMIT_TOLERANCE_RAD)).sum())
-    speed = np.abs(qvel[:, robot.hinge_dof])
+    hinges = qpos[:, robot.joint_qpos]
+    violations = int(((hinges < robot.joint_low - LIMIT_TOLERANCE_RAD)
+                      | (hinges > robot.joint_high + LIMIT_TOLERANCE_RAD)).sum())
+    speed = np.abs(qvel[:, robot.joint_dof])
     fast = int((speed > robot.velocity_limit * VELOCITY_TOLERANCE).sum())
     centres = soles.mean(axis=2)                       # (T, 2, 3)
     steps = np.linalg.norm(np.diff(centres[..., :2], axis=0), axis=-1)  # (T-1, 2)
@@ -81,8 +81,8 @@ ROBOT_EDGES = [("pelvis", "left_knee"), ("left_knee", "left_ankle"), ("left_ankl
                ("right_shoulder", "right_elbow"), ("right_elbow", "right_wrist")]
 
 
-def figure_strip(human_joints: np.ndarray, robot_clip: Mapping[str, np.ndarray],
-                 robot: RobotKinematics, path: Path | str, n_panels: int = 6,
+def figure_strip(human_joints: np.ndarray, robot_clip: RobotClip,
+                 robot: RobotModel, path: Path | str, n_panels: int = 6,
                  title: str = "") -> None:
     """PNG strip: ``n_panels`` evenly spaced frames, human (top, metres as recorded) above the
     robot (bottom: its keypoint skeleton, blue; the scaled human targets, grey dashed), drawn
@@ -94,9 +94,9 @@ def figure_strip(human_joints: np.ndarray, robot_clip: Mapping[str, np.ndarray],
 
     from e2h.io_utils import atomic_path
 
-    qpos = np.asarray(robot_clip["qpos"])
-    targets = np.asarray(robot_clip["targets"])
-    names = [str(n) for n in robot_clip["keypoints"]]
+    qpos = robot_clip.qpos
+    targets = np.asarray(robot_clip.targets)
+    names = list(robot_clip.keypoints)
     robot_edges = [(names.index(a), names.index(b)) for a, b in ROBOT_EDGES]
     frames = np.linspace(0, len(qpos) - 1, n_panels).round().astype(int)
     azimuth = np.radians(30.0)
@@ -109,7 +109,7 @@ def figure_strip(human_joints: np.ndarray, robot_clip: Mapping[str, np.ndarray],
     fig, axes = plt.subplots(2, n_panels, figsize=(1.6 * n_panels, 4.2), squeeze=False)
     for col, t in enumerate(frames):
         robot.forward(qpos[t])
-        sites = robot.data.site_xpos[robot.site_ids].copy()
+        sites = robot.data.site_xpos[robot.keypoint_sites].copy()
         panels = [(human_joints[t], HUMAN_EDGES, "tab:orange", None),
                   (sites, robot_edges, "tab:blue", targets[t])]
         for row, (points, edges, colour, ghost) in enumerate(panels):

@@ -37,8 +37,8 @@ from pathlib import Path
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from e2h.motion.io import MotionClip, write_amass_npz
-from e2h.motion.skeleton import (
+from e2h.formats.motion_clip import MotionClip, write_amass_npz
+from e2h.formats.skeleton import (
     ANKLE_HEIGHT_M,
     FOOT_JOINT_HEIGHT_M,
     JOINT_INDEX,

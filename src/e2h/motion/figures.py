@@ -3,7 +3,7 @@
 :func:`generation_strip` draws ``n_panels`` evenly spaced frames of each clip as a stick figure
 (SMPL joints, oblique 2-D projection, centred on the pelvis of each frame, floor line at
 z = 0), the generated clip in the top row and the library clip of the same keyword below it.
-:func:`generation_fragment` writes the report fragment (see :mod:`e2h.report`) of the stage:
+:func:`generation_fragment` writes the report fragment (see :mod:`e2h.reporting`) of the stage:
 one strip per keyword plus the held-out evaluation table.
 """
 
@@ -94,8 +94,8 @@ def generation_fragment(generated: Mapping[str, Sequence[Path]], library: Mappin
     """
     import tempfile
 
-    from e2h.motion.io import load_clip
-    from e2h.report import ReportFragment
+    from e2h.formats.motion_clip import load_clip
+    from e2h.reporting import ReportFragment
 
     fragment = ReportFragment(title="Motion generation", order=70)
     if table_md is not None:

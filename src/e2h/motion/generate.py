@@ -14,7 +14,7 @@ Model files (``results/motion/model/``): ``tokenizer.pt`` (VQ-VAE + feature norm
 Plug-in point for an external text-to-motion model (e.g. a real MotionGPT run elsewhere): put
 its clips as joints ``.npy`` (T, 24, 3) m z-up SMPL order 30 fps, AMASS npz or common-format npz
 per keyword; :func:`load_external_clip` turns them into common clips (``source: external``),
-which retarget and judge like generated ones (``e2h import-generated-motion``).
+which retarget and judge like generated ones (``e2h motion import-generated``).
 """
 
 from __future__ import annotations
@@ -27,6 +27,7 @@ from typing import Any
 import numpy as np
 import torch
 
+from e2h.formats.motion_clip import MotionClip, load_clip
 from e2h.motion.features import (
     FPS,
     Normalizer,
@@ -35,7 +36,6 @@ from e2h.motion.features import (
     joints_to_clip,
     joints_to_features,
 )
-from e2h.motion.io import MotionClip, load_clip
 from e2h.motion.lm import (
     PREFIXES,
     LMSizes,
@@ -106,7 +106,7 @@ class Clip:
 
 def synthetic_training_clips(config: Mapping[str, Any], keywords: Sequence[str]) -> list[Clip]:
     """``train_variations_per_keyword`` synthetic clips per keyword (own seed stream)."""
-    from e2h.motion.skeleton import forward_kinematics
+    from e2h.formats.skeleton import forward_kinematics
     from e2h.synth.motion import GENERATORS, Variation, make_clip
 
     count = int(settings(config, "features")["train_variations_per_keyword"])
@@ -292,9 +292,9 @@ def load_external_clip(path: Path | str, keyword: str, name: str) -> MotionClip:
             raise E2HInputError(path, f"joints frame {frame}", "non-finite value")
         return joints_to_clip(np.asarray(joints, dtype=np.float64), FPS, keyword, name,
                               source=f"external:{path}")
-    from e2h.motion.io import _load_npz
+    from e2h.formats.motion_clip import load_npz
 
-    if "poses" in _load_npz(path):
+    if "poses" in load_npz(path):
         clip = read_amass(path, keyword=keyword)
     else:
         clip = load_clip(path)

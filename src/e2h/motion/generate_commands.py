@@ -1,4 +1,4 @@
-"""Motion generation commands: ``e2h motion-training-set | train-motion-tokenizer |
+"""Motion generation commands: ``e2h motion training-set | train-motion-tokenizer |
 train-motion-lm | train-motion-judge | generate-motion | evaluate-motion-generation |
 judge-motion | import-generated-motion``."""
 
@@ -26,7 +26,7 @@ TABLE_COLUMNS = ("set", "n_clips", "r_precision_top1", "r_precision_top2", "r_pr
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("motion-training-set", help="synthetic training clips (+ the "
+    p = subparsers.add_parser("training-set", help="synthetic training clips (+ the "
                               "training share of the library) for the generation models")
     add_config_argument(p)
     p.add_argument("--library", type=Path, nargs="*", default=[], help="library clip npz files")
@@ -34,20 +34,20 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_training_set)
 
     for name, func, helptext in (
-            ("train-motion-tokenizer", run_train_tokenizer, "train the VQ-VAE motion tokenizer"),
-            ("train-motion-lm", run_train_lm, "train the keyword/text → motion-token LM"),
-            ("train-motion-judge", run_train_judge, "train the motion judge (library only)")):
+            ("train-tokenizer", run_train_tokenizer, "train the VQ-VAE motion tokenizer"),
+            ("train-lm", run_train_lm, "train the keyword/text → motion-token LM"),
+            ("train-judge", run_train_judge, "train the motion judge (library only)")):
         p = subparsers.add_parser(name, help=helptext)
         add_config_argument(p)
         p.add_argument("--training-set", required=True, type=Path)
-        if name == "train-motion-lm":
+        if name == "train-lm":
             p.add_argument("--tokenizer", required=True, type=Path)
         p.add_argument("--out", required=True, type=Path, help="model file (.pt)")
         p.add_argument("--summary", required=True, type=Path, help="summary json")
         p.add_argument("--threads", type=int, default=1)
         p.set_defaults(func=func)
 
-    p = subparsers.add_parser("generate-motion", help="K clips per keyword (or for --text) → "
+    p = subparsers.add_parser("generate", help="K clips per keyword (or for --text) → "
                               "human clips and their retargeted robot clips")
     add_config_argument(p)
     p.add_argument("--tokenizer", required=True, type=Path)
@@ -58,7 +58,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1)
     p.set_defaults(func=run_generate)
 
-    p = subparsers.add_parser("evaluate-motion-generation", help="real vs VQ reconstruction vs "
+    p = subparsers.add_parser("evaluate-generation", help="real vs VQ reconstruction vs "
                               "generated: R-precision, FID, diversity, MM, MPJPE; robot clips")
     add_config_argument(p)
     p.add_argument("--training-set", required=True, type=Path)
@@ -72,7 +72,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--threads", type=int, default=1)
     p.set_defaults(func=run_evaluate)
 
-    p = subparsers.add_parser("judge-motion", help="keyword the judge sees in each clip (TSV: "
+    p = subparsers.add_parser("judge", help="keyword the judge sees in each clip (TSV: "
                               "file, predicted, top-3, probabilities, true keyword)")
     p.add_argument("paths", type=Path, nargs="+", help="clip npz / AMASS npz / BVH / joints .npy"
                    " (robot clip npz with --robot)")
@@ -82,7 +82,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    help="config sections (motion, robot) as JSON or @file.json; default: none")
     p.set_defaults(func=run_judge_motion)
 
-    p = subparsers.add_parser("motion-generation-report", help="report fragment: a generated "
+    p = subparsers.add_parser("generation-report", help="report fragment: a generated "
                               "clip next to a library clip per keyword, and the eval table")
     p.add_argument("--generated", required=True, type=Path, nargs="+")
     p.add_argument("--library", required=True, type=Path, nargs="+")
@@ -91,7 +91,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--panels", type=int, default=6)
     p.set_defaults(func=run_generation_report)
 
-    p = subparsers.add_parser("import-generated-motion", help="a clip of an external "
+    p = subparsers.add_parser("import-generated", help="a clip of an external "
                               "text-to-motion model (joints .npy, AMASS npz) → common clip")
     p.add_argument("--source", required=True, type=Path)
     p.add_argument("--keyword", required=True)
@@ -131,9 +131,9 @@ def run_training_set(args: argparse.Namespace) -> int:
 
 def load_training_set(path: Path | str) -> list[tuple[np.ndarray, str, str]]:
     """(joints (T, 24, 3), keyword, name) of every clip in a training-set npz."""
-    from e2h.motion.io import _load_npz
+    from e2h.formats.motion_clip import load_npz
 
-    data = _load_npz(path)
+    data = load_npz(path)
     for key in ("joints", "lengths", "keywords", "names"):
         if key not in data:
             from e2h.errors import E2HInputError
@@ -257,8 +257,8 @@ def judge_names(config: Mapping[str, Any]) -> tuple[str, ...]:
 
 
 def run_train_judge(args: argparse.Namespace) -> int:
+    from e2h.formats.skeleton import JOINT_INDEX
     from e2h.motion.judge import judge_features, train_judge
-    from e2h.motion.skeleton import JOINT_INDEX
     from e2h.tracking import RunKey, log_run
 
     _threads(args.threads)
@@ -290,6 +290,7 @@ def run_train_judge(args: argparse.Namespace) -> int:
 # --- generation -------------------------------------------------------------------------------
 
 def run_generate(args: argparse.Namespace) -> int:
+    from e2h.formats.motion_clip import save_clip
     from e2h.motion.generate import (
         MotionGenerator,
         description,
@@ -298,7 +299,6 @@ def run_generate(args: argparse.Namespace) -> int:
         keyword_seed,
         settings,
     )
-    from e2h.motion.io import save_clip
     from e2h.tracking import RunKey, log_run
 
     _threads(args.threads)
@@ -317,15 +317,11 @@ def run_generate(args: argparse.Namespace) -> int:
                 for i, k in enumerate(generation_keywords(args.config))]
     robot = retarget = None
     if args.robot_out_dir:
-        from e2h.motion.retarget import (
-            RobotKinematics,
-            retarget_clip,
-            retarget_settings,
-            save_robot_clip,
-        )
+        from e2h.motion.retarget import retarget_clip, retarget_settings
+        from e2h.robot.model import RobotModel
         from e2h.robot.spec import robot_spec_from_config
 
-        robot = RobotKinematics.load(robot_spec_from_config(args.config))
+        robot = RobotModel.load(robot_spec_from_config(args.config))
         retarget = retarget_settings(args.config)
     timings = {"lm_decode_s": 0.0, "retarget_s": 0.0}
     frames = []
@@ -340,8 +336,7 @@ def run_generate(args: argparse.Namespace) -> int:
             frames.append(clip.n_frames)
             if robot is not None:
                 start = time.perf_counter()
-                save_robot_clip(retarget_clip(clip, robot, retarget),
-                                args.robot_out_dir / f"{name}.npz")
+                retarget_clip(clip, robot, retarget).clip.save(args.robot_out_dir / f"{name}.npz")
                 timings["retarget_s"] += time.perf_counter() - start
     metrics = timings | {"n_clips": len(frames), "frames_mean": float(np.mean(frames)),
                          "frames_min": float(np.min(frames)), "frames_max": float(np.max(frames))}
@@ -360,8 +355,8 @@ def _rename(err: Exception, path: Path):
 
 
 def run_generation_report(args: argparse.Namespace) -> int:
+    from e2h.formats.motion_clip import load_clip
     from e2h.motion.figures import generation_fragment
-    from e2h.motion.io import load_clip
 
     generated: dict[str, list[Path]] = {}
     for path in sorted(args.generated):
@@ -375,8 +370,8 @@ def run_generation_report(args: argparse.Namespace) -> int:
 
 
 def run_import_generated(args: argparse.Namespace) -> int:
+    from e2h.formats.motion_clip import save_clip
     from e2h.motion.generate import load_external_clip
-    from e2h.motion.io import save_clip
 
     clip = load_external_clip(args.source, args.keyword, args.name)
     save_clip(clip, args.out)
@@ -420,13 +415,14 @@ def _per_keyword(labels: np.ndarray, probs: np.ndarray, keywords: Sequence[str]
 
 
 def run_evaluate(args: argparse.Namespace) -> int:
+    from e2h.formats.motion_clip import load_clip
+    from e2h.formats.skeleton import JOINT_INDEX
     from e2h.motion.evaluate import clip_metrics
     from e2h.motion.features import mpjpe
     from e2h.motion.generate import library_clip, load_tokenizer, reconstruct, split_library
-    from e2h.motion.io import load_clip
     from e2h.motion.judge import Judge, load_robot_points
-    from e2h.motion.retarget import RobotKinematics, load_robot_clip
-    from e2h.motion.skeleton import JOINT_INDEX
+    from e2h.robot.clip import RobotClip
+    from e2h.robot.model import RobotModel
     from e2h.robot.spec import robot_spec_from_config
     from e2h.tracking import RunKey, log_run
 
@@ -466,7 +462,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
         "generated": _per_keyword(gen_labels, gen_probs, judge.keywords)}}
     robot = None
     if args.robot_library or args.robot_generated:
-        robot = RobotKinematics.load(robot_spec_from_config(args.config))
+        robot = RobotModel.load(robot_spec_from_config(args.config))
     for name, paths in (("robot library", args.robot_library),
                         ("robot generated", args.robot_generated)):
         if not paths:
@@ -481,7 +477,7 @@ def run_evaluate(args: argparse.Namespace) -> int:
                         ("retarget_library", args.robot_library)):
         if not paths:
             continue
-        per_clip = [clip_metrics(load_robot_clip(p), robot) for p in paths]
+        per_clip = [clip_metrics(RobotClip.load(p, robot), robot) for p in paths]
         extra[name] = {k: float(np.mean([m[k] for m in per_clip])) for k in per_clip[0]}
         extra[name]["joint_limit_violations"] = float(
             sum(m["joint_limit_violations"] for m in per_clip))
@@ -542,10 +538,10 @@ def run_judge_motion(args: argparse.Namespace) -> int:
     judge = Judge.from_state(load_torch(args.judge))
     robot = None
     if args.robot:
-        from e2h.motion.retarget import RobotKinematics
+        from e2h.robot.model import RobotModel
         from e2h.robot.spec import robot_spec_from_config
 
-        robot = RobotKinematics.load(robot_spec_from_config(args.config))
+        robot = RobotModel.load(robot_spec_from_config(args.config))
     writer = csv.writer(sys.stdout, delimiter="\t", lineterminator="\n")
     writer.writerow(["file", "predicted", "top3", "probabilities", "true_keyword"])
     for path in args.paths:

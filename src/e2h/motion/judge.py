@@ -39,7 +39,9 @@ from torch import nn
 from torch.nn import functional as F
 
 from e2h.errors import E2HInputError
-from e2h.motion.skeleton import JOINT_INDEX, SMPL_JOINTS
+from e2h.formats.skeleton import JOINT_INDEX, SMPL_JOINTS
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
 
 FPS = 30.0
 MIN_FRAMES = 8
@@ -137,7 +139,8 @@ def load_human_points(path: Path | str, names: Sequence[str],
     ``.npy`` (the plug-in format for clips of an external text-to-motion model): joints
     (T, 24, 3) in metres, z up, SMPL order, 30 fps.
     """
-    from e2h.motion.io import load_clip, read_amass, read_bvh
+    from e2h.formats.motion_clip import load_clip
+    from e2h.motion.io import read_amass, read_bvh
 
     path = Path(path)
     motion = dict(motion_config or {})
@@ -159,9 +162,9 @@ def load_human_points(path: Path | str, names: Sequence[str],
             frame = int(np.argwhere(~np.isfinite(joints))[0][0])
             raise E2HInputError(path, f"joints frame {frame}", "non-finite value")
     else:
-        from e2h.motion.io import _load_npz
+        from e2h.formats.motion_clip import load_npz
 
-        files = set(_load_npz(path))
+        files = set(load_npz(path))
         if "joints" in files:
             clip = load_clip(path)
         elif "poses" in files:
@@ -176,35 +179,24 @@ def load_human_points(path: Path | str, names: Sequence[str],
     return JudgedClip(path, np.asarray(joints)[:, [JOINT_INDEX[n] for n in names]], keyword)
 
 
-def robot_points(qpos: np.ndarray, robot, names: Sequence[str]) -> np.ndarray:
+def robot_points(qpos: np.ndarray, robot: RobotModel, names: Sequence[str]) -> np.ndarray:
     """Robot keypoint positions (T, J, 3) m for ``qpos`` (T, nq), in the judge's joint order."""
     index = {n: k for k, n in enumerate(robot.keypoint_names)}
     missing = [n for n in names if n not in index]
     if missing:
         raise ValueError(f"robot has no keypoints {missing}")
     out = np.zeros((len(qpos), len(names), 3))
-    sites = robot.site_ids[[index[n] for n in names]]
+    sites = robot.keypoint_sites[[index[n] for n in names]]
     for t, q in enumerate(qpos):
         robot.forward(q)
         out[t] = robot.data.site_xpos[sites]
     return out
 
 
-def load_robot_points(path: Path | str, names: Sequence[str], robot) -> JudgedClip:
+def load_robot_points(path: Path | str, names: Sequence[str], robot: RobotModel) -> JudgedClip:
     """Keypoints of a robot clip npz (``qpos``, ``fps``, ``keyword``) via forward kinematics."""
-    from e2h.motion.io import _load_npz
-
-    path = Path(path)
-    data = _load_npz(path)
-    if "qpos" not in data:
-        raise E2HInputError(path, "qpos", "missing key in robot clip")
-    qpos = np.asarray(data["qpos"], dtype=np.float64)
-    if qpos.ndim != 2 or qpos.shape[1] != robot.model.nq:
-        raise E2HInputError(path, "qpos", f"expected (T, {robot.model.nq}), got {qpos.shape}")
-    if not np.isfinite(qpos).all():
-        frame, col = (int(v) for v in np.argwhere(~np.isfinite(qpos))[0])
-        raise E2HInputError(path, f"qpos frame {frame} column {col}", "non-finite value")
-    fps = float(data.get("fps", FPS))
+    clip = RobotClip.load(path, robot)
+    qpos, fps = clip.qpos, clip.fps
     points = robot_points(qpos, robot, names)
     if abs(fps - FPS) > 1e-6:
         t_in = np.arange(len(points)) / fps
@@ -214,7 +206,7 @@ def load_robot_points(path: Path | str, names: Sequence[str], robot) -> JudgedCl
                           1).reshape(len(t_out), len(names), 3)
     if len(points) < MIN_FRAMES:
         raise E2HInputError(path, "qpos", f"{len(points)} frames; the judge needs {MIN_FRAMES}")
-    return JudgedClip(path, points, str(data.get("keyword", "")))
+    return JudgedClip(path, points, clip.keyword)
 
 
 # --- the model --------------------------------------------------------------------------------

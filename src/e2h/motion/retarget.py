@@ -35,19 +35,22 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping
 from dataclasses import dataclass
-from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
 from scipy.ndimage import gaussian_filter1d
 
-from e2h.io_utils import atomic_path
-from e2h.motion.io import MotionClip
-from e2h.motion.skeleton import ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M, JOINT_INDEX, SMPL_REST_OFFSETS
-from e2h.robot.spec import RobotSpec
+from e2h.formats.motion_clip import MotionClip
+from e2h.formats.skeleton import (
+    ANKLE_HEIGHT_M,
+    FOOT_JOINT_HEIGHT_M,
+    JOINT_INDEX,
+    SMPL_REST_OFFSETS,
+)
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import SIDES, RobotModel
 
-SIDES = ("left", "right")
 # Limb chains: (anchor, joint, joint, ...) in SMPL names; anchors are rigid on the robot torso.
 LEG_CHAIN = ("hip", "knee", "ankle", "foot")
 ARM_CHAIN = ("shoulder", "elbow", "wrist")
@@ -66,103 +69,34 @@ def retarget_settings(config: Mapping[str, Any]) -> dict[str, Any]:
     return DEFAULTS | dict(((config.get("motion") or {}).get("retarget")) or {})
 
 
-# --- the robot as the IK sees it --------------------------------------------------------------
+# --- the robot's proportions ----------------------------------------------------------------
 
-@dataclass
-class RobotKinematics:
-    """MuJoCo model plus the indices retargeting needs."""
-
-    spec: RobotSpec
-    model: mujoco.MjModel
-    data: mujoco.MjData
-    keypoint_names: tuple[str, ...]     # SMPL names, IK order
-    site_ids: np.ndarray                # (K,)
-    hinge_qpos: np.ndarray              # (n,) qpos addresses of spec.joints
-    hinge_dof: np.ndarray               # (n,) dof addresses
-    lower: np.ndarray
-    upper: np.ndarray
-    velocity_limit: np.ndarray          # (n,) rad/s
-    root_body: int
-    sole_site_ids: dict[str, np.ndarray]
-    hip_site_ids: dict[str, int]
-
-    @classmethod
-    def load(cls, spec: RobotSpec) -> RobotKinematics:
-        model = mujoco.MjModel.from_xml_path(str(spec.mjcf))
-        data = mujoco.MjData(model)
-        names = tuple(spec.keypoints)
-        site_ids = np.array([_site(model, spec.keypoints[n]) for n in names])
-        joint_ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_JOINT, j) for j in spec.joints]
-        if min(joint_ids) < 0:
-            missing = [j for j, i in zip(spec.joints, joint_ids, strict=True) if i < 0]
-            raise ValueError(f"joints {missing} not in {spec.mjcf}")
-        lower = model.jnt_range[joint_ids, 0].copy()
-        upper = model.jnt_range[joint_ids, 1].copy()
-        vel = np.array([spec.extra.get("velocity_limits", {}).get(j, np.nan)
-                        for j in spec.joints])
-        vel = np.where(np.isnan(vel), _velocity_limits(spec, model, joint_ids), vel)
-        return cls(spec=spec, model=model, data=data, keypoint_names=names, site_ids=site_ids,
-                   hinge_qpos=model.jnt_qposadr[joint_ids].copy(),
-                   hinge_dof=model.jnt_dofadr[joint_ids].copy(), lower=lower, upper=upper,
-                   velocity_limit=vel,
-                   root_body=mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_BODY, spec.root_body),
-                   sole_site_ids={s: np.array([_site(model, n) for n in spec.sole_sites[s]])
-                                  for s in SIDES},
-                   hip_site_ids={s: _site(model, spec.extra.get("hip_sites", {}).get(
-                       s, f"kp_{s}_hip")) for s in SIDES})
-
-    def default_qpos(self) -> np.ndarray:
-        qpos = self.model.qpos0.copy()
-        qpos[self.hinge_qpos] = self.spec.default_pose
-        return qpos
-
-    def forward(self, qpos: np.ndarray) -> None:
-        self.data.qpos[:] = qpos
-        mujoco.mj_kinematics(self.model, self.data)
-
-    def rest_geometry(self) -> dict[str, Any]:
-        """Robot proportions at the default pose, root at the origin with identity orientation:
-        rigid offsets of pelvis-fixed keypoints (root frame) and limb segment lengths."""
-        qpos = self.default_qpos()
-        qpos[:3] = 0.0
-        qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
-        self.forward(qpos)
-        pos = {n: self.data.site_xpos[i].copy() for n, i in zip(self.keypoint_names,
-                                                                self.site_ids, strict=True)}
-        for side in SIDES:
-            pos[f"{side}_hip"] = self.data.site_xpos[self.hip_site_ids[side]].copy()
-        sole = np.concatenate([self.data.site_xpos[self.sole_site_ids[s]] for s in SIDES])
-        lengths = {}
-        for side in SIDES:
-            for chain in (LEG_CHAIN, ARM_CHAIN):
-                for a, b in zip(chain[:-1], chain[1:], strict=True):
-                    lengths[f"{side}_{b}"] = float(np.linalg.norm(pos[f"{side}_{b}"]
-                                                                  - pos[f"{side}_{a}"]))
-        hip_center = 0.5 * (pos["left_hip"] + pos["right_hip"])
-        ankle_height = float(np.mean([pos[f"{s}_ankle"][2] for s in SIDES]) - sole[:, 2].min())
-        leg = np.mean([lengths[f"{s}_knee"] + lengths[f"{s}_ankle"] for s in SIDES])
-        sole_below = {n: float(np.mean([pos[f"{s}_{n}"][2] for s in SIDES]) - sole[:, 2].min())
-                      for n in ("ankle", "foot")}
-        return {"pos": pos, "lengths": lengths, "hip_center": hip_center,
-                "ankle_height": ankle_height, "sole_below": sole_below,
-                "leg_length": float(leg + ankle_height)}
-
-
-def _site(model: mujoco.MjModel, name: str) -> int:
-    index = mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_SITE, name)
-    if index < 0:
-        raise ValueError(f"site {name!r} not in the robot model")
-    return index
-
-
-def _velocity_limits(spec: RobotSpec, model: mujoco.MjModel, joint_ids: list[int]) -> np.ndarray:
-    """Joint velocity limits (rad/s): the Tien Kung URDF values by joint-name pattern, else 10."""
-    table = {"hip_roll": 12.0, "hip_yaw": 14.0, "hip_pitch": 12.0, "knee": 12.0, "ankle": 7.8,
-             "shoulder": 7.8, "elbow": 7.8}
-    out = []
-    for j in spec.joints:
-        out.append(next((v for k, v in table.items() if k in j), 10.0))
-    return np.array(out)
+def rest_geometry(robot: RobotModel) -> dict[str, Any]:
+    """Robot proportions at the default pose, root at the origin with identity orientation:
+    rigid offsets of pelvis-fixed keypoints (root frame) and limb segment lengths."""
+    qpos = robot.default_qpos()
+    qpos[:3] = 0.0
+    qpos[3:7] = (1.0, 0.0, 0.0, 0.0)
+    data = robot.forward(qpos)
+    pos = {n: data.site_xpos[i].copy() for n, i in zip(robot.keypoint_names,
+                                                            robot.keypoint_sites, strict=True)}
+    for side in SIDES:
+        pos[f"{side}_hip"] = data.site_xpos[robot.hip_sites[side]].copy()
+    sole = np.concatenate([data.site_xpos[robot.sole_sites[s]] for s in SIDES])
+    lengths = {}
+    for side in SIDES:
+        for chain in (LEG_CHAIN, ARM_CHAIN):
+            for a, b in zip(chain[:-1], chain[1:], strict=True):
+                lengths[f"{side}_{b}"] = float(np.linalg.norm(pos[f"{side}_{b}"]
+                                                              - pos[f"{side}_{a}"]))
+    hip_center = 0.5 * (pos["left_hip"] + pos["right_hip"])
+    ankle_height = float(np.mean([pos[f"{s}_ankle"][2] for s in SIDES]) - sole[:, 2].min())
+    leg = np.mean([lengths[f"{s}_knee"] + lengths[f"{s}_ankle"] for s in SIDES])
+    sole_below = {n: float(np.mean([pos[f"{s}_{n}"][2] for s in SIDES]) - sole[:, 2].min())
+                  for n in ("ankle", "foot")}
+    return {"pos": pos, "lengths": lengths, "hip_center": hip_center,
+            "ankle_height": ankle_height, "sole_below": sole_below,
+            "leg_length": float(leg + ankle_height)}
 
 
 # --- 1. scaling -------------------------------------------------------------------------------
@@ -206,11 +140,11 @@ def human_leg_length(joints: np.ndarray) -> float:
 SMPL_LEG_LENGTH = float(np.linalg.norm(SMPL_REST_OFFSETS[4]) + np.linalg.norm(SMPL_REST_OFFSETS[7]))
 
 
-def scaled_targets(clip: MotionClip, robot: RobotKinematics) -> dict[str, np.ndarray]:
+def scaled_targets(clip: MotionClip, robot: RobotModel) -> dict[str, np.ndarray]:
     """The scaled human: keypoint targets (T, K, 3) in robot proportions, torso frames (T, 3, 3),
     per-foot sole heights (T, 2) and the scale factor. The human ground (lowest sole level,
     2nd percentile over the clip) is moved to z = 0."""
-    geometry = robot.rest_geometry()
+    geometry = rest_geometry(robot)
     joints = clip.joints.copy()
     human_leg = human_leg_length(joints)
     size = human_leg / SMPL_LEG_LENGTH
@@ -294,12 +228,12 @@ def _segments(mask: np.ndarray) -> list[tuple[int, int]]:
 class DlsIK:
     """Damped least-squares IK on MuJoCo Jacobians with box limits (position ∩ velocity)."""
 
-    def __init__(self, robot: RobotKinematics, settings: Mapping[str, Any]):
+    def __init__(self, robot: RobotModel, settings: Mapping[str, Any]):
         self.robot = robot
         self.settings = dict(settings)
         model = robot.model
         self.nv = model.nv
-        self.n_sites = len(robot.site_ids)
+        self.n_sites = len(robot.keypoint_sites)
         self.jac_pos = np.zeros((3, self.nv))
         self.jac_rot = np.zeros((3, self.nv))
         self.jacobian = np.zeros((3 * self.n_sites + 3, self.nv))
@@ -307,10 +241,10 @@ class DlsIK:
         w_rot = float(settings["orientation_weight"])
         self.weights = np.concatenate([np.full(3 * self.n_sites, w_pos), np.full(3, w_rot)])
         self.posture = np.zeros(self.nv)
-        self.posture[robot.hinge_dof] = float(settings["posture_weight"])
+        self.posture[robot.joint_dof] = float(settings["posture_weight"])
         self.regulariser = np.diag(float(settings["damping"]) + self.posture)
         self.default_hinges = np.asarray(robot.spec.default_pose, dtype=np.float64)
-        self.sites = [int(s) for s in robot.site_ids]
+        self.sites = [int(s) for s in robot.keypoint_sites]
 
     def solve_frame(self, qpos: np.ndarray, targets: np.ndarray, frame: np.ndarray,
                     lower: np.ndarray, upper: np.ndarray, iterations: int) -> np.ndarray:
@@ -336,11 +270,11 @@ class DlsIK:
             weighted = jac.T * self.weights
             hessian = weighted @ jac + self.regulariser
             gradient = weighted @ error
-            gradient[robot.hinge_dof] += self.posture[robot.hinge_dof] * (
-                self.default_hinges - q[robot.hinge_qpos])
+            gradient[robot.joint_dof] += self.posture[robot.joint_dof] * (
+                self.default_hinges - q[robot.joint_qpos])
             step = np.linalg.solve(hessian, gradient)
             mujoco.mj_integratePos(model, q, step, 1.0)
-            q[robot.hinge_qpos] = np.clip(q[robot.hinge_qpos], lower, upper)
+            q[robot.joint_qpos] = np.clip(q[robot.joint_qpos], lower, upper)
             if np.abs(step).max() < tol:
                 break
         return q
@@ -357,12 +291,12 @@ class DlsIK:
         iterations = int(self.settings["ik_iterations"])
         for t in range(n_frames):
             if t == 0:
-                lower, upper = robot.lower, robot.upper
+                lower, upper = robot.joint_low, robot.joint_high
                 n_iter = int(self.settings["first_frame_iterations"])
             else:
-                hinges = q[robot.hinge_qpos]
-                lower = np.maximum(robot.lower, hinges - max_step)
-                upper = np.minimum(robot.upper, hinges + max_step)
+                hinges = q[robot.joint_qpos]
+                lower = np.maximum(robot.joint_low, hinges - max_step)
+                upper = np.minimum(robot.joint_high, hinges + max_step)
                 n_iter = iterations
             q = self.solve_frame(q, targets[t], frames[t], lower, upper, n_iter)
             qpos[t] = q
@@ -388,7 +322,7 @@ def _matrix_to_wxyz(rot: np.ndarray) -> np.ndarray:
 
 # --- 4./5. smoothing, limits, ground ----------------------------------------------------------
 
-def smooth_and_limit(qpos: np.ndarray, robot: RobotKinematics, fps: float, sigma: float,
+def smooth_and_limit(qpos: np.ndarray, robot: RobotModel, fps: float, sigma: float,
                      velocity_scale: float = 1.0) -> np.ndarray:
     """Gaussian-smooth hinge angles and root position, re-clip to position limits and enforce
     the velocity limits with a forward clamp. Root quaternions are smoothed component-wise and
@@ -399,24 +333,24 @@ def smooth_and_limit(qpos: np.ndarray, robot: RobotKinematics, fps: float, sigma
         if np.dot(quats[t], quats[t - 1]) < 0:
             quats[t] *= -1
     if sigma > 0 and len(out) > 2:
-        columns = np.r_[0:7, robot.hinge_qpos]
+        columns = np.r_[0:7, robot.joint_qpos]
         out[:, columns] = gaussian_filter1d(out[:, columns], sigma, axis=0, mode="nearest")
         out[:, 3:7] /= np.linalg.norm(out[:, 3:7], axis=1, keepdims=True)
-    hinges = np.clip(out[:, robot.hinge_qpos], robot.lower, robot.upper)
+    hinges = np.clip(out[:, robot.joint_qpos], robot.joint_low, robot.joint_high)
     max_step = robot.velocity_limit * velocity_scale / fps
     for t in range(1, len(hinges)):
         hinges[t] = np.clip(hinges[t], hinges[t - 1] - max_step, hinges[t - 1] + max_step)
-    out[:, robot.hinge_qpos] = hinges
+    out[:, robot.joint_qpos] = hinges
     return out
 
 
-def sole_heights(qpos: np.ndarray, robot: RobotKinematics) -> np.ndarray:
+def sole_heights(qpos: np.ndarray, robot: RobotModel) -> np.ndarray:
     """Lowest sole-corner height (T, 2) per foot (left, right), metres."""
     out = np.zeros((len(qpos), 2))
     for t, q in enumerate(qpos):
         robot.forward(q)
         for k, side in enumerate(SIDES):
-            out[t, k] = robot.data.site_xpos[robot.sole_site_ids[side], 2].min()
+            out[t, k] = robot.data.site_xpos[robot.sole_sites[side], 2].min()
     return out
 
 
@@ -448,32 +382,23 @@ def velocities(qpos: np.ndarray, model: mujoco.MjModel, fps: float) -> np.ndarra
 
 # --- the whole clip ---------------------------------------------------------------------------
 
-@dataclass
-class RobotClip:
-    """A retargeted clip (see the module docstring for the file layout)."""
+@dataclass(frozen=True)
+class Retargeted:
+    """A retargeted clip and the seconds its IK took."""
 
-    qpos: np.ndarray
-    qvel: np.ndarray
-    contacts: np.ndarray
-    fps: float
-    keyword: str
-    robot: str
-    name: str
-    targets: np.ndarray
-    keypoints: tuple[str, ...]
+    clip: RobotClip
     ik_seconds: float
-    scale: float
 
 
-def retarget_clip(clip: MotionClip, robot: RobotKinematics, settings: Mapping[str, Any]
-                  ) -> RobotClip:
+def retarget_clip(clip: MotionClip, robot: RobotModel, settings: Mapping[str, Any]
+                  ) -> Retargeted:
     """Retarget one human clip to the robot (the five steps of the module docstring)."""
     scaled = scaled_targets(clip, robot)
     targets = scaled["targets"]
     contacts = contact_labels(scaled["soles"], targets, robot.keypoint_names, clip.fps,
                               float(settings["contact_height_m"]),
                               float(settings["contact_speed_mps"]))
-    geometry = robot.rest_geometry()
+    geometry = rest_geometry(robot)
     ik_targets = plant_feet(targets, contacts, robot.keypoint_names, geometry["sole_below"],
                             lock_xy=bool(settings["foot_lock"]))
     solver = DlsIK(robot, settings)
@@ -486,20 +411,9 @@ def retarget_clip(clip: MotionClip, robot: RobotKinematics, settings: Mapping[st
         qpos[:, 2] += ground_offsets(sole_heights(qpos, robot), contacts)
     # Root quaternions in the w >= 0 hemisphere, as in the human clips.
     qpos[:, 3:7] *= np.where(qpos[:, 3:4] < 0, -1.0, 1.0)
-    return RobotClip(qpos=qpos, qvel=velocities(qpos, robot.model, clip.fps), contacts=contacts,
-                     fps=clip.fps, keyword=clip.keyword, robot=robot.spec.name, name=clip.name,
-                     targets=targets, keypoints=robot.keypoint_names, ik_seconds=ik_seconds,
-                     scale=float(scaled["scale"]))
-
-
-def save_robot_clip(clip: RobotClip, path: Path | str) -> None:
-    with atomic_path(path) as tmp:
-        np.savez(tmp, qpos=clip.qpos, qvel=clip.qvel, contacts=clip.contacts,
-                 fps=np.float64(clip.fps), keyword=np.str_(clip.keyword),
-                 robot=np.str_(clip.robot), name=np.str_(clip.name), targets=clip.targets,
-                 keypoints=np.array(clip.keypoints), scale=np.float64(clip.scale))
-
-
-def load_robot_clip(path: Path | str) -> dict[str, np.ndarray]:
-    with np.load(path, allow_pickle=False) as npz:
-        return {k: npz[k] for k in npz.files}
+    robot_clip = RobotClip(qpos=qpos, qvel=velocities(qpos, robot.model, clip.fps),
+                           contacts=contacts, fps=clip.fps, keyword=clip.keyword,
+                           robot=robot.spec.name, name=clip.name, targets=targets,
+                           keypoints=robot.keypoint_names,
+                           extras={"scale": np.float64(scaled["scale"])})
+    return Retargeted(clip=robot_clip, ik_seconds=ik_seconds)

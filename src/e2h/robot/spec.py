@@ -1,4 +1,4 @@
-"""What retargeting needs to know about a robot: MJCF, actuated joints, keypoint sites.
+"""What a robot is: MJCF, actuated joints, keypoint and sole sites, the nominal stand.
 
 A :class:`RobotSpec` is built from the ``robot`` config section. With no overrides it describes the
 built-in Tien Kung Lite (``assets/tienkung_lite.xml``); another robot plugs in by giving its MJCF
@@ -12,6 +12,10 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from e2h.config import ConfigError
+from e2h.robot.settings import RobotSettings
+from e2h.settings import from_config
+
 ASSETS_DIR = Path(__file__).resolve().parent / "assets"
 
 TIENKUNG_JOINTS: tuple[str, ...] = (
@@ -23,7 +27,7 @@ TIENKUNG_JOINTS: tuple[str, ...] = (
     "shoulder_pitch_r_joint", "shoulder_roll_r_joint", "shoulder_yaw_r_joint", "elbow_r_joint",
 )
 
-# SMPL joint (see e2h.motion.skeleton.SMPL_JOINTS) → MJCF site. These 13 points carry the IK.
+# SMPL joint (see e2h.formats.skeleton.SMPL_JOINTS) → MJCF site. These 13 points carry the IK.
 TIENKUNG_KEYPOINTS: dict[str, str] = {
     "pelvis": "kp_pelvis",
     "left_knee": "kp_left_knee", "right_knee": "kp_right_knee",
@@ -94,43 +98,43 @@ def tienkung_lite() -> RobotSpec:
     )
 
 
-def robot_spec_from_config(config: Mapping[str, Any]) -> RobotSpec:
-    """The robot described by config ``robot`` (null entries fall back to the Tien Kung Lite).
+def robot_spec(settings: RobotSettings) -> RobotSpec:
+    """The robot the settings describe (null entries fall back to the Tien Kung Lite).
 
-    ``robot.mjcf`` may be absolute or relative to the working directory.
+    ``mjcf`` may be absolute or relative to the working directory.
+
+    Raises:
+        ConfigError: ``mjcf`` is set without ``joints``, ``keypoints`` or ``sole_sites``, or
+            ``default_pose`` has the wrong length.
     """
-    section = config.get("robot") or {}
     base = tienkung_lite()
-    mjcf = section.get("mjcf")
-    if mjcf is None:
+    hip_sites = {"hip_sites": dict(settings.hip_sites or {})}
+    if settings.mjcf is None:
         return RobotSpec(
-            name=section.get("name") or base.name, mjcf=base.mjcf, scene=base.scene,
-            joints=tuple(section.get("joints") or base.joints),
-            keypoints=dict(section.get("keypoints") or base.keypoints),
-            sole_sites={k: tuple(v) for k, v in (section.get("sole_sites")
-                                                 or base.sole_sites).items()},
-            default_pose=tuple(section.get("default_pose") or base.default_pose),
-            root_body=section.get("root_body") or base.root_body,
-            extra={"hip_sites": dict(section.get("hip_sites") or {})},
+            name=settings.name or base.name, mjcf=base.mjcf, scene=base.scene,
+            joints=tuple(settings.joints or base.joints),
+            keypoints=dict(settings.keypoints or base.keypoints),
+            sole_sites={k: tuple(v) for k, v in (settings.sole_sites or base.sole_sites).items()},
+            default_pose=tuple(settings.default_pose or base.default_pose),
+            root_body=settings.root_body or base.root_body, extra=hip_sites,
         )
-    missing = [k for k in ("joints", "keypoints", "sole_sites") if not section.get(k)]
+    missing = [k for k in ("joints", "keypoints", "sole_sites") if not getattr(settings, k)]
     if missing:
-        from e2h.config import ConfigError
-
         raise ConfigError(f"config key robot.{missing[0]}: required when robot.mjcf is set")
-    joints = tuple(section["joints"])
-    pose = tuple(section.get("default_pose") or (0.0,) * len(joints))
+    joints = tuple(settings.joints)
+    pose = tuple(settings.default_pose or (0.0,) * len(joints))
     if len(pose) != len(joints):
-        from e2h.config import ConfigError
-
         raise ConfigError(f"config key robot.default_pose: {len(pose)} values for "
                           f"{len(joints)} joints")
-    scene = section.get("scene")
     return RobotSpec(
-        name=section.get("name") or Path(mjcf).stem, mjcf=Path(mjcf),
-        scene=Path(scene) if scene else None, joints=joints,
-        keypoints=dict(section["keypoints"]),
-        sole_sites={k: tuple(v) for k, v in section["sole_sites"].items()},
-        default_pose=pose, root_body=section.get("root_body") or "pelvis",
-        extra={"hip_sites": dict(section.get("hip_sites") or {})},
+        name=settings.name or Path(settings.mjcf).stem, mjcf=Path(settings.mjcf),
+        scene=Path(settings.scene) if settings.scene else None, joints=joints,
+        keypoints=dict(settings.keypoints),
+        sole_sites={k: tuple(v) for k, v in settings.sole_sites.items()},
+        default_pose=pose, root_body=settings.root_body or "pelvis", extra=hip_sites,
     )
+
+
+def robot_spec_from_config(config: Mapping[str, Any]) -> RobotSpec:
+    """:func:`robot_spec` of the config's ``robot`` section (for commands, at the edge)."""
+    return robot_spec(from_config(RobotSettings, config))

@@ -31,6 +31,7 @@ import numpy as np
 import pandas as pd
 
 from e2h.io_utils import atomic_path, honour_umask, write_json
+from e2h.paths import SYNTH_TASK
 from e2h.synth.eeg import (
     CLEAN_COMPONENTS,
     SubjectModel,
@@ -44,7 +45,7 @@ from e2h.synth.protocol import Protocol, assign_trials_to_runs, schedule_run
 
 log = logging.getLogger(__name__)
 
-TASK = "silentspeech"
+TASK = SYNTH_TASK
 _ORDER_STREAM, _SCHEDULE_STREAM, _BADCHAN_STREAM = 2, 90, 91
 _EPOCH = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
 
@@ -249,7 +250,7 @@ def write_dataset_files(config: Mapping[str, Any], bids_root: Path, truth_root: 
         "DatasetType": "raw",
         "License": "CC0",
         "Authors": ["E2H pipeline (synthetic generator)"],
-        "GeneratedBy": [{"Name": "e2h synth-eeg", "Description": "procedural EEG generator"}],
+        "GeneratedBy": [{"Name": "e2h synth eeg", "Description": "procedural EEG generator"}],
         "HowToAcknowledge": "Synthetic data; no participants were recorded.",
     }
     write_json(bids_root / "dataset_description.json", description)
@@ -276,7 +277,7 @@ def write_dataset_files(config: Mapping[str, Any], bids_root: Path, truth_root: 
             "Ground truth (patterns, artefacts, oracle accuracy) in derivatives/synth.\n")
     write_json(truth_root / "dataset_description.json", {
         "Name": "E2H synthetic ground truth", "BIDSVersion": "1.9.0", "DatasetType": "derivative",
-        "GeneratedBy": [{"Name": "e2h synth-eeg"}]})
+        "GeneratedBy": [{"Name": "e2h synth eeg"}]})
     rows = []
     for s, t in zip(subjects, truths, strict=True):
         for vocab, acc in t["oracle"].items():

@@ -1,9 +1,12 @@
-"""``e2h synth-eeg`` (one subject) and ``e2h synth-eeg-dataset`` (dataset-level files)."""
+"""``e2h synth eeg`` (one subject), ``e2h synth eeg-dataset`` (dataset-level files) and
+``e2h synth motion`` (the synthetic keyword motion library)."""
 
 from __future__ import annotations
 
 import argparse
+import json
 import logging
+import time
 from pathlib import Path
 
 from e2h.cli_args import add_config_argument
@@ -13,20 +16,26 @@ log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("synth-eeg", help="generate one synthetic subject as BIDS")
+    p = subparsers.add_parser("eeg", help="generate one synthetic subject as BIDS")
     add_config_argument(p)
     p.add_argument("--subject", required=True, help="subject label, e.g. 01")
     p.add_argument("--bids-root", required=True, type=Path)
     p.add_argument("--truth-root", required=True, type=Path, help="derivatives/synth folder")
     p.set_defaults(func=run_synth_eeg)
 
-    p = subparsers.add_parser("synth-eeg-dataset",
+    p = subparsers.add_parser("eeg-dataset",
                               help="dataset_description, participants, README, oracle table")
     add_config_argument(p)
     p.add_argument("--subjects", required=True, nargs="+")
     p.add_argument("--bids-root", required=True, type=Path)
     p.add_argument("--truth-root", required=True, type=Path)
     p.set_defaults(func=run_synth_dataset)
+
+    p = subparsers.add_parser("motion", help="write the synthetic keyword motion library "
+                              "(AMASS-format npz)")
+    add_config_argument(p)
+    p.add_argument("--out-dir", required=True, type=Path)
+    p.set_defaults(func=run_synth_motion)
 
 
 def _folder_mb(folder: Path) -> float:
@@ -67,4 +76,22 @@ def run_synth_dataset(args: argparse.Namespace) -> int:
     log_run(args.config, RunKey("synthesize_eeg_dataset"), metrics=metrics,
             params={"subjects": ",".join(args.subjects)},
             artifacts=[args.truth_root / "oracle_accuracy.tsv"])
+    return 0
+
+
+def run_synth_motion(args: argparse.Namespace) -> int:
+    from e2h.synth.motion import synthesize_library
+
+    start = time.perf_counter()
+    paths = synthesize_library(args.config, args.out_dir)
+    log.info("wrote %d synthetic clips to %s in %.1f s", len(paths), args.out_dir,
+             time.perf_counter() - start)
+    from e2h.tracking import RunKey, log_run
+
+    log_run(args.config, RunKey("synthesize_motion"),
+            params={"out_dir": args.out_dir, "clips": " ".join(p.stem for p in paths),
+                    "synth_config": json.dumps((args.config.get("motion") or {}).get("synth")
+                                               or {}, sort_keys=True)},
+            metrics={"n_clips": len(paths),
+                     "size_mb": sum(p.stat().st_size for p in paths) / 2**20})
     return 0

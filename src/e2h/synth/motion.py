@@ -1,7 +1,7 @@
 """Synthetic keyword motion library: procedural SMPL motions for the 24 vocabulary keywords.
 
 Every clip is built from a few periodic joint-angle profiles on the neutral SMPL skeleton
-(:mod:`e2h.motion.skeleton`) and written as an AMASS-format npz (``poses`` (T, 156) axis-angle,
+(:mod:`e2h.formats.skeleton`) and written as an AMASS-format npz (``poses`` (T, 156) axis-angle,
 ``trans`` (T, 3) m z-up, ``betas``, ``gender``, ``mocap_framerate``, plus ``keyword``) under
 ``resources/synth_motion/``. Angles are in degrees in the table, in anatomical terms (flexion,
 abduction, ...); :class:`Body` turns them into SMPL local rotations. The root trajectory is not
@@ -53,8 +53,8 @@ from typing import Any
 import numpy as np
 from scipy.spatial.transform import Rotation
 
-from e2h.motion.io import write_amass_npz
-from e2h.motion.skeleton import (
+from e2h.formats.motion_clip import write_amass_npz
+from e2h.formats.skeleton import (
     ANKLE_HEIGHT_M,
     FOOT_JOINT_HEIGHT_M,
     JOINT_INDEX,

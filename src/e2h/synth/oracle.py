@@ -24,7 +24,7 @@ import numpy as np
 import scipy.fft as sfft
 from scipy.signal import butter, sosfiltfilt
 
-from e2h.decode.metrics import top_k_accuracy
+from e2h.scoring import top_k_accuracy
 from e2h.synth.eeg import SubjectModel
 
 

@@ -1,4 +1,5 @@
-# The EEG dataset: synthetic BIDS generation (when eeg.bids_root is null) and the dataset report.
+# The synthetic data (the embedded default): EEG written as BIDS (when eeg.bids_root is null) and
+# the keyword motion library written as AMASS-format npz (when motion.source is synthetic).
 
 
 rule synthesize_eeg:
@@ -20,7 +21,7 @@ rule synthesize_eeg:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h synth-eeg --config-json {params.cfg} --subject {wildcards.subject}"
+        "e2h synth eeg --config-json {params.cfg} --subject {wildcards.subject}"
         " --bids-root {params.bids_root} --truth-root {params.truth_root}"
         " > {log} 2>&1"
 
@@ -49,32 +50,28 @@ rule synthesize_eeg_dataset:
     conda:
         "../../envs/eeg.yaml"
     shell:
-        "e2h synth-eeg-dataset --config-json {params.cfg} --subjects {params.subjects}"
+        "e2h synth eeg-dataset --config-json {params.cfg} --subjects {params.subjects}"
         " --bids-root {params.bids_root} --truth-root {params.truth_root}"
         " > {log} 2>&1"
 
 
-rule dataset_report:
-    input:
-        unpack(dataset_report_inputs),
+rule synthesize_motion:
     output:
-        directory(PATHS.data_report_dir("{subject}")),
+        [MOTION_CLIPS[c].path for c in sorted(MOTION_CLIPS)]
+        if config["motion"]["source"] == "synthetic"
+        else [],
     params:
-        cfg=stage_config("vocabulary", "eeg", "report"),
-        bids_root=PATHS.bids_root,
-        truth=lambda w: f"--truth-dir {PATHS.synth_truth_dir(w.subject)}"
-        if PATHS.is_synthetic
-        else "",
+        cfg=stage_config("vocabulary", "motion"),
+        out_dir=PATHS.synth_motion_dir,
     log:
-        "logs/dataset_report/sub-{subject}.log",
+        "logs/synthesize_motion.log",
     benchmark:
-        "benchmarks/dataset_report/sub-{subject}.tsv"
+        "benchmarks/synthesize_motion.tsv"
     threads: 1
     resources:
-        mem_mb=4000,
-        runtime=eeg_runtime(10, 200, bytes_per_sample=4),
+        mem_mb=500,
+        runtime=_minutes(5, 0.05, len(MOTION_CLIPS)),
     conda:
-        "../../envs/eeg.yaml"
+        "../../envs/motion.yaml"
     shell:
-        "e2h data-report --config-json {params.cfg} --subject {wildcards.subject}"
-        " --bids-root {params.bids_root} {params.truth} --out {output} > {log} 2>&1"
+        "e2h synth motion --config-json {params.cfg} --out-dir {params.out_dir} > {log} 2>&1"

@@ -236,9 +236,9 @@ def test_no_half_written_outputs_on_failure(synth_dataset, tmp_path):
     out = tmp_path / "out"
     cfg = json.dumps({k: synth_dataset["config"][k] for k in
                       ("vocabulary", "eeg", "preprocess", "seed")})
-    done = subprocess.run([sys.executable, "-m", "e2h.cli", "preprocess-run", "--config-json",
-                           cfg, "--bids-root", str(root), "--subject", "01", "--recording",
-                           "ses-01_task-silentspeech_run-01", "--out-fif",
+    done = subprocess.run([sys.executable, "-m", "e2h.cli", "eeg", "preprocess-run",
+                           "--config-json", cfg, "--bids-root", str(root), "--subject", "01",
+                           "--recording", "ses-01_task-silentspeech_run-01", "--out-fif",
                            str(out / "r_proc-prep_raw.fif"), "--out-events",
                            str(out / "r_proc-prep_events.tsv"), "--out-summary",
                            str(out / "r_proc-prep_summary.json")],

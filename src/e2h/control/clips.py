@@ -1,4 +1,4 @@
-"""Paths and clip selection of the control stage (results/control/...), used by control.smk.
+"""Clip selection of the control stage (which policy trains and is evaluated on which clips).
 
 Clip names of the synthetic library are ``{keyword}_{k:02d}``; ``k`` is the *variation*. Policies
 train on ``control.train_variations`` and are evaluated on ``control.eval_variations`` (clips they
@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping
-from pathlib import Path
 from typing import Any
 
+from e2h.config import word_motions
 from e2h.control.settings import control_settings
 
 
@@ -21,27 +21,10 @@ def variation(clip: str) -> int:
     return int(match.group(1)) if match else 0
 
 
-def control_dir(config: Mapping[str, Any]) -> Path:
-    return Path(config.get("results_dir", "results")) / "control"
-
-
-def release_dir(config: Mapping[str, Any]) -> Path:
-    """``control.release_dir``, or the release checkpoints committed with the code
-    (``<repository>/resources/policies``, whatever the working directory of the run)."""
-    settings = control_settings(config)
-    if settings["release_dir"]:
-        return Path(settings["release_dir"])
-    from e2h.config import REPO_ROOT
-
-    return REPO_ROOT / "resources" / "policies"
-
-
 def control_keywords(config: Mapping[str, Any]) -> list[str]:
     settings = control_settings(config)
     if settings["keywords"]:
         return list(settings["keywords"])
-    from e2h.config import word_motions
-
     motions = word_motions(config)  # the robot performs the motion a decoded word maps to
     return list(dict.fromkeys(motions[w] for w in config["vocabulary"]["subset6"]))
 

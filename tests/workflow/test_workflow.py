@@ -91,7 +91,7 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
 
 
 def test_reports_have_every_section(tiny_run):
-    from e2h.report import section_ids
+    from e2h.reporting import section_ids
 
     subject = (tiny_run / "results/reports/sub-01.html").read_text()
     assert section_ids(subject) == ["Dataset", "Preprocessing", "Preprocessing_vs_ground_truth",
@@ -253,11 +253,11 @@ def test_missing_events_tsv_is_one_clear_line(tmp_path, synth_dataset):
                          "report": {}, "results_dir": str(tmp_path / "results")})
     env = {k: v for k, v in os.environ.items() if k != "MLFLOW_TRACKING_URI"}
     done = subprocess.run(
-        [sys.executable, "-m", "e2h.cli", "data-report", "--config-json", config,
+        [sys.executable, "-m", "e2h.cli", "eeg", "dataset-report", "--config-json", config,
          "--subject", "01", "--bids-root", str(root), "--out", str(tmp_path / "frag")],
         capture_output=True, text=True, env=env, timeout=300)
     assert done.returncode == 2
     errors = [ln for ln in done.stderr.splitlines() if "error:" in ln]
-    assert errors == [f"e2h data-report: error: {victim}: events.tsv: missing (needed for "
+    assert errors == [f"e2h eeg dataset-report: error: {victim}: events.tsv: missing (needed for "
                       f"{victim.name.replace('_events.tsv', '_eeg.vhdr')})"]
     assert not (tmp_path / "frag").exists()

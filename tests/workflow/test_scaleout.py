@@ -61,7 +61,7 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
         "variations_per_keyword"]
     batches = math.ceil(clips / config["motion"]["batch_size"])
     per_subject = ("synthesize_eeg", "dataset_report", "clean_subject", "validate_preprocessing",
-                   "eeg_features", "decoding_report", "subject_report")
+                   "decode_features", "decoding_report", "subject_report")
     expected = {rule: subjects for rule in per_subject}
     expected |= {"preprocess_run": subjects * runs, "decode": subjects * 2,  # 6 and 24 words
                  "render_policy": len(config["vocabulary"]["subset6"]),
@@ -93,7 +93,7 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
     # the paper-scale stages are long; decoding every decoder on 24 words the longest EEG job
     assert runtime["train_policy"] == 10 + math.ceil(
         config["control"]["ppo"]["total_timesteps"] / (400 * 60))
-    assert max(int(r["runtime"]) for n, r in jobs if n == "decode") > runtime["eeg_features"]
+    assert max(int(r["runtime"]) for n, r in jobs if n == "decode") > runtime["decode_features"]
 
 
 # --- MLflow server mode ---------------------------------------------------------------------

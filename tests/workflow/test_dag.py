@@ -24,7 +24,7 @@ def test_default_dag(tmp_path):
                                   "decoding_report": 3, "subject_report": 3}
     assert counts["all"] == 1
     # decoding: one job per subject x vocabulary trains every configured decoder
-    assert counts["eeg_features"] == 3 and counts["accuracy_table"] == 1
+    assert counts["decode_features"] == 3 and counts["accuracy_table"] == 1
     assert counts["decode"] == 3 * 2
     # motion: 24 words x 2 clips, imported and retargeted in batches of motion.batch_size (16)
     assert _batches(counts, "retarget_b") == _batches(counts, "import_motion_b") == 3

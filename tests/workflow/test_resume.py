@@ -70,8 +70,8 @@ def _job_outputs(rule: str) -> list[str]:
     relative to the workdir."""
     from e2h.config import load_config
     from e2h.motion.sources import clip_batches
+    from e2h.paths import WorkflowPaths
     from e2h.synth.motion import clip_names
-    from e2h.workflow_paths import WorkflowPaths
 
     config = load_config(overrides={"preset": "tiny"})
     paths = WorkflowPaths.from_config(config)

@@ -7,8 +7,8 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from e2h.config import load_config
+from e2h.formats.skeleton import ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M, JOINT_INDEX, SMPL_JOINTS
 from e2h.motion.io import read_amass
-from e2h.motion.skeleton import ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M, JOINT_INDEX, SMPL_JOINTS
 from e2h.synth.motion import (
     GENERATORS,
     HUMAN_ROTATION_LIMITS_DEG,
@@ -57,7 +57,7 @@ def test_library_is_deterministic_from_the_seed(tmp_path):
 
 
 def _joints(poses, trans):
-    from e2h.motion.skeleton import forward_kinematics
+    from e2h.formats.skeleton import forward_kinematics
 
     return forward_kinematics(poses, trans)
 

@@ -1,39 +1,67 @@
-"""Every path of the file contracts in one place (see the README's contract table).
+"""Every path of the file contracts in one place (see docs/ARCHITECTURE.md's contract table).
 
 Rules and library code both build paths through :class:`WorkflowPaths`, so a layout change is a
-change here only.
+change here only. This module sits in the base layer: it knows names, never stage code.
 """
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+from e2h.config import REPO_ROOT, config_hash
+from e2h.io_utils import atomic_path
+
 SYNTH_EEG_DIRNAME = "synth_eeg"
 SYNTH_MOTION_DIRNAME = "synth_motion"
+SYNTH_TASK = "silentspeech"  # the BIDS task of the synthetic recordings
+NOT_GIVEN = object()
+
+
+def _optional_path(config: Mapping[str, Any], section: str, key: str) -> Path | None | object:
+    if section not in config:
+        return NOT_GIVEN
+    value = config[section][key]
+    return Path(value) if value else None
 
 
 @dataclass(frozen=True)
 class WorkflowPaths:
+    """The contract paths of one run.
+
+    ``user_bids_root`` / ``user_release_dir`` are ``eeg.bids_root`` / ``control.release_dir``;
+    a job whose config was given without that section (see ``stage_config`` in common.smk) gets
+    :data:`NOT_GIVEN` there, and using a path that depends on it raises instead of guessing.
+    """
+
     results: Path
     resources: Path
-    user_bids_root: Path | None
+    user_bids_root: Path | None | object = None
+    user_release_dir: Path | None | object = None
 
     @classmethod
     def from_config(cls, config: Mapping[str, Any]) -> WorkflowPaths:
-        bids_root = (config.get("eeg") or {}).get("bids_root")
+        """Paths of a validated config or of a job's config sections."""
         return cls(
-            results=Path(config.get("results_dir", "results")),
-            resources=Path(config.get("resources_dir", "resources")),
-            user_bids_root=Path(bids_root) if bids_root else None,
+            results=Path(config["results_dir"]),
+            resources=Path(config["resources_dir"]),
+            user_bids_root=_optional_path(config, "eeg", "bids_root"),
+            user_release_dir=_optional_path(config, "control", "release_dir"),
         )
+
+    def _given(self, value: Any, key: str) -> Path | None:
+        if value is NOT_GIVEN:
+            raise RuntimeError(f"this job's configuration has no {key.split('.')[0]} section, "
+                               f"so the paths that depend on {key} are unknown to it")
+        return value
 
     # --- EEG data -----------------------------------------------------------------------------
     @property
     def is_synthetic(self) -> bool:
-        return self.user_bids_root is None
+        return self._given(self.user_bids_root, "eeg.bids_root") is None
 
     @property
     def synth_bids_root(self) -> Path:
@@ -184,6 +212,18 @@ class WorkflowPaths:
         return ([self.generated_clip(n) for n in names]
                 + [self.robot_generated_clip(n) for n in names] + [self.generation_eval])
 
+    # --- control ------------------------------------------------------------------------------
+    @property
+    def control_dir(self) -> Path:
+        return self.results / "control"
+
+    @property
+    def release_dir(self) -> Path:
+        """``control.release_dir``, or the release checkpoints committed with the code
+        (``<repository>/resources/policies``, whatever the working directory of the run)."""
+        return (self._given(self.user_release_dir, "control.release_dir")
+                or REPO_ROOT / "resources" / "policies")
+
     # --- closed loop ----------------------------------------------------------------------------
     @property
     def closedloop_dir(self) -> Path:
@@ -236,11 +276,6 @@ class WorkflowPaths:
 def write_stage_config(sections: Mapping[str, Any], folder: Path) -> Path:
     """``folder/stage-<hash>.json`` holding ``sections`` (written once; the name is the content
     hash, so an existing file already holds exactly this)."""
-    import json
-
-    from e2h.config import config_hash
-    from e2h.io_utils import atomic_path
-
     path = Path(folder) / f"stage-{config_hash(sections)}.json"
     if not path.is_file():
         path.parent.mkdir(parents=True, exist_ok=True)
@@ -257,42 +292,6 @@ def preprocess_outputs(eeg_dir: Path, subject: str) -> dict[str, Path]:
             "summary": eeg_dir / "preprocess_summary.json", "report": eeg_dir / "report"}
 
 
-def recordings(config: Mapping[str, Any], subject: str) -> list[str]:
-    """Recording labels (``ses-01_task-x_run-01``) of a subject, known at DAG build."""
-    paths = WorkflowPaths.from_config(config)
-    if paths.is_synthetic:
-        from e2h.synth.bids import TASK
-
-        eeg = config["synth"]["eeg"]
-        return [f"ses-{s:02d}_task-{TASK}_run-{r:02d}"
-                for s in range(1, eeg["n_sessions"] + 1)
-                for r in range(1, eeg["runs_per_session"] + 1)]
-    from e2h.eeg.io import find_recordings
-    from e2h.eeg.preprocess import recording_label
-
-    return [recording_label(p) for p in
-            find_recordings(paths.bids_root, subject, (config.get("eeg") or {}).get("task"))]
-
-
 def synthetic_subjects(n_subjects: int) -> list[str]:
+    """Labels of the synthetic subjects: 01, 02, ..."""
     return [f"{i:02d}" for i in range(1, n_subjects + 1)]
-
-
-def subjects(config: Mapping[str, Any]) -> list[str]:
-    """Subjects to process: ``eeg.subjects`` if set, else every subject of the dataset."""
-    wanted = (config.get("eeg") or {}).get("subjects")
-    paths = WorkflowPaths.from_config(config)
-    if paths.is_synthetic:
-        found = synthetic_subjects(config["synth"]["eeg"]["n_subjects"])
-    else:
-        from e2h.eeg.io import list_subjects
-
-        found = list_subjects(paths.bids_root)
-    if wanted is None:
-        return found
-    missing = sorted(set(wanted) - set(found))
-    if missing:
-        from e2h.config import ConfigError
-
-        raise ConfigError(f"config key eeg.subjects: {missing} not in the dataset ({found})")
-    return list(wanted)

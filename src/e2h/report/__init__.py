@@ -1,0 +1,1 @@
+"""The report stage: per-subject and across-subject HTML reports (top layer)."""

@@ -1,0 +1,51 @@
+"""``e2h report ...``: the per-subject and the across-subject HTML reports."""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+from e2h.cli_args import add_config_argument
+from e2h.report.subject import build_subject_report
+from e2h.report.summary import build_summary_report
+from e2h.reporting import read_fragment
+from e2h.tracking import RunKey, log_run
+
+
+def register(subparsers: argparse._SubParsersAction) -> None:
+    p = subparsers.add_parser("summary", help="assemble the across-subject HTML report")
+    add_config_argument(p)
+    p.add_argument("--accuracy-table", required=True, type=Path)
+    p.add_argument("--closed-loop-summary", required=True, type=Path)
+    p.add_argument("--closed-loop-curve", required=True, type=Path)
+    p.add_argument("--generation-eval", required=True, type=Path)
+    p.add_argument("--control-evals", required=True, type=Path, nargs="+")
+    p.add_argument("--subjects", required=True, nargs="+")
+    p.add_argument("--out", required=True, type=Path)
+    p.set_defaults(func=_run_summary_report)
+
+    p = subparsers.add_parser("subject", help="assemble the per-subject HTML report")
+    add_config_argument(p)
+    p.add_argument("--subject", required=True)
+    p.add_argument("--fragments", required=True, nargs="+", type=Path)
+    p.add_argument("--out", required=True, type=Path)
+    p.set_defaults(func=_run_subject_report)
+
+
+def _run_subject_report(args: argparse.Namespace) -> int:
+    out = build_subject_report(args.subject, args.fragments, args.out)
+    sections = [read_fragment(f)["title"] for f in args.fragments]
+    log_run(args.config, RunKey("report", subject=args.subject),
+            params={"sections": ",".join(sections)}, artifacts=[out])
+    return 0
+
+
+
+def _run_summary_report(args: argparse.Namespace) -> int:
+    out = build_summary_report(args.accuracy_table, args.closed_loop_summary,
+                               args.closed_loop_summary.with_suffix(".md"),
+                               args.closed_loop_curve, args.generation_eval, args.control_evals,
+                               args.subjects, args.out)
+    log_run(args.config, RunKey("summary_report"), params={"subjects": ",".join(args.subjects)},
+            artifacts=[out])
+    return 0
