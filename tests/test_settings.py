@@ -20,7 +20,13 @@ from e2h.config import SCHEMA_PATH, ConfigError, available_presets, load_config
 SCHEMA = yaml.safe_load(SCHEMA_PATH.read_text())
 
 
+# Base-layer modules that declare a section beside their code (stages use <stage>/settings.py).
+BASE_SECTION_MODULES = ("e2h.tracking", "e2h.vocabulary")
+
+
 def _import_every_settings_module() -> None:
+    for name in BASE_SECTION_MODULES:
+        importlib.import_module(name)
     for info in pkgutil.walk_packages(e2h.__path__, "e2h."):
         if info.name.rsplit(".", 1)[-1] == "settings" and info.name != "e2h.settings":
             importlib.import_module(info.name)

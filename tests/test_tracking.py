@@ -56,7 +56,9 @@ def test_distinct_wildcards_are_distinct_runs(mlflow_uri):
 def test_tracking_uri_precedence(monkeypatch, tmp_path):
     monkeypatch.delenv("MLFLOW_TRACKING_URI", raising=False)
     monkeypatch.chdir(tmp_path)
-    assert tracking_uri({}) == f"sqlite:///{tmp_path / 'results' / 'mlflow.db'}"
+    assert tracking_uri(None) == f"sqlite:///{tmp_path / 'results' / 'mlflow.db'}"
+    assert tracking_uri({"tracking": {}, "results_dir": "out"}) == \
+        f"sqlite:///{tmp_path / 'out' / 'mlflow.db'}"
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "http://mlflow:5000"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", "sqlite:///x.db")
     assert tracking_uri({"tracking": {"uri": "http://mlflow:5000"}}) == "sqlite:///x.db"

@@ -12,10 +12,13 @@ import copy
 import hashlib
 import json
 from collections.abc import Mapping
+from functools import cache
 from pathlib import Path
 from typing import Any
 
+import jsonschema
 import yaml
+from jsonschema import validators
 
 REPO_ROOT = Path(__file__).resolve().parents[2]
 PRESETS_DIR = REPO_ROOT / "workflow" / "presets"
@@ -77,6 +80,27 @@ def _describe(error) -> str:
     return f"config key {_key_path(error)}: {error.message}"
 
 
+@cache
+def _schema_text(schema_path: Path) -> str:
+    return Path(schema_path).read_text()
+
+
+def load_schema(schema_path: Path = SCHEMA_PATH) -> dict[str, Any]:
+    """The config schema (a fresh copy: validation fills defaults into the config, not here)."""
+    return yaml.safe_load(_schema_text(Path(schema_path)))
+
+
+def schema_default(path: str, schema_path: Path = SCHEMA_PATH) -> Any:
+    """The schema's default of the dotted key ``path`` (e.g. ``results_dir``): for code that must
+    name a default outside a validated config, so that the schema stays its one source."""
+    node: Mapping[str, Any] = load_schema(schema_path)
+    for part in path.split("."):
+        node = node["properties"][part]
+    if "default" not in node:
+        raise KeyError(f"config key {path} has no default in {schema_path}")
+    return copy.deepcopy(node["default"])
+
+
 def coerce_to_schema(value: Any, schema: Mapping[str, Any]) -> Any:
     """Turn strings into the schema's type where the schema does not allow a string.
 
@@ -114,10 +138,7 @@ def validate_config(config: dict[str, Any], schema_path: Path = SCHEMA_PATH) -> 
         ConfigError: with one line ``config key a.b.c: <what is wrong>`` for the first error
             (the most deeply nested one, so the message points at the offending key).
     """
-    import jsonschema
-    from jsonschema import validators
-
-    schema = yaml.safe_load(Path(schema_path).read_text())
+    schema = load_schema(schema_path)
     coerced = coerce_to_schema(config, schema)
     config.clear()
     config.update(coerced)

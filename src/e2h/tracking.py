@@ -37,7 +37,8 @@ from datetime import UTC, datetime
 from pathlib import Path
 from typing import Any
 
-from e2h.config import REPO_ROOT, config_hash
+from e2h.config import REPO_ROOT, config_hash, schema_default
+from e2h.settings import from_config, section
 
 log = logging.getLogger(__name__)
 
@@ -106,19 +107,37 @@ class RunKey:
         return tags
 
 
+@section("tracking")
+@dataclass(frozen=True, kw_only=True)
+class TrackingSettings:
+    """Where runs go: ``uri`` (null → SQLite under results/), ``experiment``, ``artifact_root``
+    (null → results/mlartifacts)."""
+
+    uri: str | None = None
+    experiment: str = "e2h"
+    artifact_root: str | None = None
+
+
+def _settings(config: Mapping[str, Any] | None) -> TrackingSettings:
+    """The config's ``tracking`` section; ``None`` (a caller outside any run) → the defaults."""
+    return TrackingSettings() if config is None else from_config(TrackingSettings, config)
+
+
 def tracking_uri(config: Mapping[str, Any] | None = None) -> str:
     """``MLFLOW_TRACKING_URI`` if set, else ``tracking.uri``, else SQLite under results/."""
     env = os.environ.get("MLFLOW_TRACKING_URI")
     if env:
         return env
-    configured = ((config or {}).get("tracking") or {}).get("uri")
+    configured = _settings(config).uri
     if configured:
         return str(configured)
     return f"sqlite:///{_results_dir(config) / 'mlflow.db'}"
 
 
 def _results_dir(config: Mapping[str, Any] | None) -> Path:
-    results = Path((config or {}).get("results_dir", "results"))
+    """``results_dir`` (a job's config always carries it; the schema default otherwise)."""
+    given = (config or {}).get("results_dir")
+    results = Path(given if given is not None else schema_default("results_dir"))
     return results if results.is_absolute() else Path.cwd() / results
 
 
@@ -149,6 +168,8 @@ def _backend_lock(uri: str):
 
 def _client(uri: str):
     logging.getLogger("alembic").setLevel(logging.WARNING)
+    # heavy: MLflow takes seconds to import; the CLI imports this module for every command
+    # (mark_job_start), `e2h --help` and the Snakefile's hooks included.
     from mlflow.tracking import MlflowClient
 
     return MlflowClient(tracking_uri=uri)
@@ -156,7 +177,7 @@ def _client(uri: str):
 
 def artifact_root(config: Mapping[str, Any] | None = None) -> str:
     """Artefact location of a new experiment: ``tracking.artifact_root`` or results/mlartifacts."""
-    configured = ((config or {}).get("tracking") or {}).get("artifact_root")
+    configured = _settings(config).artifact_root
     if configured:
         return str(configured)
     return (_results_dir(config) / "mlartifacts").as_uri()
@@ -190,7 +211,7 @@ def find_runs(config: Mapping[str, Any] | None, key: RunKey | None = None, **tag
 
 
 def _experiment_name(config: Mapping[str, Any] | None) -> str:
-    return ((config or {}).get("tracking") or {}).get("experiment", "e2h")
+    return _settings(config).experiment
 
 
 def _finite(value: Any) -> bool:
@@ -232,7 +253,7 @@ def _find_or_create_parent(client, experiment_id: str, config: Mapping[str, Any]
     run = client.create_run(experiment_id, run_name=_invocation_name(invocation), tags=tags)
     batch = [(k, str(v)[:6000]) for k, v in (params or {}).items()]
     if batch:
-        from mlflow.entities import Param
+        from mlflow.entities import Param  # heavy: see _client
 
         client.log_batch(run.info.run_id, params=[Param(k, v) for k, v in batch])
     return run.info.run_id
@@ -280,7 +301,7 @@ def _drop_empty_parents(client, experiment_id: str, parents: set[str]) -> None:
                                       max_results=1)
         if children:
             continue
-        from mlflow.exceptions import MlflowException
+        from mlflow.exceptions import MlflowException  # heavy: see _client
 
         try:
             parent = client.get_run(parent_id)
@@ -317,7 +338,7 @@ def log_run(
         The new run id.
     """
     global _last_run_end
-    from mlflow.entities import Metric, Param
+    from mlflow.entities import Metric, Param  # heavy: see _client
 
     end = time.time()
     start = _last_run_end if _last_run_end is not None else _job_start
