@@ -119,8 +119,11 @@ class TrackingSettings:
 
 
 def _settings(config: Mapping[str, Any] | None) -> TrackingSettings:
-    """The config's ``tracking`` section; ``None`` (a caller outside any run) → the defaults."""
-    return TrackingSettings() if config is None else from_config(TrackingSettings, config)
+    """The config's ``tracking`` section. Every job's config carries it (``stage_config``); a
+    config without one (library use, ``None``) logs where the schema's defaults say."""
+    if config is None or "tracking" not in config:
+        return TrackingSettings()
+    return from_config(TrackingSettings, config)
 
 
 def tracking_uri(config: Mapping[str, Any] | None = None) -> str:

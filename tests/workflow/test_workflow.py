@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import stat
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -21,7 +22,7 @@ pytestmark = pytest.mark.slow
 def _active_runs(workdir: Path, **tags):
     from e2h.tracking import find_runs
 
-    config = {"results_dir": str(workdir / "results")}
+    config = {"results_dir": str(workdir / "results"), "tracking": {}}
     return find_runs(config, **tags)
 
 
@@ -156,12 +157,19 @@ def test_tiny_workflow_tracks_one_run_per_rule_and_wildcards(tiny_run):
     decoders = load_config(overrides={"preset": "tiny"})["decoder"]["decoders"]
     assert len(_active_runs(tiny_run, stage="decode")) == 2 * 2 * len(decoders)
     assert len(_active_runs(tiny_run, stage="retarget")) == 6
-    done = snakemake(tiny_run, "--forcerun", "dataset_report", "--config", "preset=tiny")
+
+
+def test_rerunning_a_rule_replaces_its_runs(tiny_run, tmp_path):
+    """Forced re-runs of dataset_report (and the reports after it) keep one run per key. Done
+    in a copy, so the shared tiny run stays as it was built for every other test."""
+    work = tmp_path / "tiny"
+    shutil.copytree(tiny_run, work, symlinks=True)
+    done = snakemake(work, "--forcerun", "dataset_report", "--config", "preset=tiny")
     assert done.returncode == 0, done.stderr[-3000:]
-    runs = _active_runs(tiny_run, stage="data_report")
+    runs = _active_runs(work, stage="data_report")
     assert sorted(r.data.tags["subject"] for r in runs) == ["01", "02"]
     assert "oracle_vocab6_top1" in runs[0].data.metrics
-    assert len(_active_runs(tiny_run, stage="report")) == 2
+    assert len(_active_runs(work, stage="report")) == 2
 
 
 def test_rerun_is_a_no_op(tiny_run):
