@@ -84,10 +84,10 @@ def test_experiment_opens_on_its_runs(mlflow_uri, monkeypatch):
 
 def test_a_run_spans_its_job_and_records_wall_time_and_memory(mlflow_uri, monkeypatch):
     monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
-    import e2h.tracking
+    from e2h.tracking import job
 
     for name in ("_job_start", "_last_run_end"):  # restored after the test
-        monkeypatch.setattr(e2h.tracking, name, getattr(e2h.tracking, name))
+        monkeypatch.setattr(job, name, getattr(job, name))
     started = time.time() - 30.0  # a job that has worked for 30 s before it logs
     mark_job_start(started)
     first = find_runs(CONFIG, RunKey("decode", subject="01", vocab="6"))  # nothing yet
