@@ -31,7 +31,7 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "decode": ("wavelet features, cross-validated keyword decoders, accuracy table",
                ("e2h.decode.commands", "e2h.decode.report")),
     "motion": ("motion library, retargeting, generation (tokenizer + LM), the motion judge",
-               ("e2h.motion.commands", "e2h.motion.generate_commands")),
+               ("e2h.motion.commands",)),
     "control": ("physics check, feasible references, AMP policies, evaluation, renders",
                 ("e2h.control.commands",)),
     "closedloop": ("executions, closed-loop episodes, summary and report section",

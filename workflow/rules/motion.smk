@@ -93,7 +93,7 @@ rule retarget_summary:
 # --- keyword → human motion (tokenizer + LM) → robot; the motion judge ----------------------
 # Generated clip names {keyword}_{k} are known from the config (motion.generate).
 
-from e2h.motion.generate import generated_names
+from e2h.motion.sources import generated_names
 
 GENERATED_CLIPS = generated_names(config)
 

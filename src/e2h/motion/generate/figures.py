@@ -9,12 +9,21 @@ one strip per keyword plus the held-out evaluation table.
 
 from __future__ import annotations
 
+import html
+import logging
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
 
-from e2h.motion.evaluate import HUMAN_EDGES
+from e2h.formats.motion_clip import load_clip
+from e2h.io_utils import atomic_path
+from e2h.motion.generate.features import floor_height
+from e2h.motion.retarget.figures import HUMAN_EDGES
+from e2h.reporting import ReportFragment
+
+log = logging.getLogger(__name__)
 
 AZIMUTH_DEG = 30.0
 
@@ -37,13 +46,10 @@ def generation_strip(rows: Sequence[tuple[str, np.ndarray]], path: Path | str,
     Raises:
         ValueError: no rows, or a clip that is not (T >= 1, 24, 3) or not finite.
     """
-    import matplotlib
+    import matplotlib  # heavy: matplotlib loads only where a figure is drawn
 
     matplotlib.use("Agg")
-    import matplotlib.pyplot as plt
-
-    from e2h.io_utils import atomic_path
-    from e2h.motion.features import floor_height
+    import matplotlib.pyplot as plt  # heavy: as above
 
     if not rows:
         raise ValueError("generation_strip needs at least one clip")
@@ -92,15 +98,8 @@ def generation_fragment(generated: Mapping[str, Sequence[Path]], library: Mappin
         table_md: the held-out evaluation table (markdown) or None.
         out_dir: the fragment folder.
     """
-    import tempfile
-
-    from e2h.formats.motion_clip import load_clip
-    from e2h.reporting import ReportFragment
-
     fragment = ReportFragment(title="Motion generation", order=70)
     if table_md is not None:
-        import html
-
         text = Path(table_md).read_text()
         fragment.add_text(f"<pre>{html.escape(text)}</pre>", "generation_eval",
                           "Held-out evaluation: real vs VQ reconstruction vs generated")
@@ -120,3 +119,18 @@ def generation_fragment(generated: Mapping[str, Sequence[Path]], library: Mappin
             fragment.add_image_file(png, f"strip_{keyword}", f"Generated: {keyword}",
                                     caption=f"{gen.source}; {gen.n_frames} frames at 30 fps")
         return fragment.save(out_dir)
+
+
+def generation_report(generated: Sequence[Path], library: Sequence[Path], table_md: Path | None,
+                      out_dir: Path | str, n_panels: int = 6) -> Path:
+    """The ``generation-report`` action: group the generated clips by keyword (sorted by
+    file), take the first library clip (by file) of each keyword, write the fragment."""
+    by_keyword: dict[str, list[Path]] = {}
+    for path in sorted(generated):
+        by_keyword.setdefault(load_clip(path).keyword, []).append(path)
+    first: dict[str, Path] = {}
+    for path in sorted(library):
+        first.setdefault(load_clip(path).keyword, path)
+    out = generation_fragment(by_keyword, first, table_md, out_dir, n_panels=n_panels)
+    log.info("generation report: %d keywords -> %s", len(by_keyword), out_dir)
+    return out

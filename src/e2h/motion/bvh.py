@@ -1,0 +1,240 @@
+"""BVH files: the parser (any joint tree and channel order) and its forward kinematics.
+
+Rotations compose in channel order (intrinsic, as BVH specifies; e.g. CMU's ``Zrotation
+Yrotation Xrotation`` → R = Rz · Ry · Rx). Lengths stay in file units here; the length unit is
+inferred from the rest stature (:func:`bvh_stature_units`) by :func:`e2h.motion.io.read_bvh`.
+"""
+
+from __future__ import annotations
+
+import re
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from scipy.spatial.transform import Rotation
+
+from e2h.errors import E2HInputError
+
+
+@dataclass
+class BvhSkeleton:
+    """A parsed BVH: joint names, parents, rest offsets (file units), channels, frames."""
+
+    names: list[str]
+    parents: list[int]
+    offsets: np.ndarray             # (J, 3) parent-relative rest offsets, file units
+    channels: list[list[str]]       # per joint, e.g. ["Xposition", ..., "Zrotation"]
+    end_sites: dict[int, np.ndarray]  # joint index → End Site offset
+    motion: np.ndarray              # (T, n_channels) raw channel values (degrees, file units)
+    frame_time: float
+
+
+_AXES = {"X": 0, "Y": 1, "Z": 2}
+
+
+def parse_bvh(path: Path | str) -> BvhSkeleton:
+    """Parse a BVH file (HIERARCHY + MOTION) of any joint tree and channel order.
+
+    Raises:
+        E2HInputError: naming the file and the offending field (line number included).
+    """
+    path = Path(path)
+    try:
+        text = path.read_text()
+    except (OSError, UnicodeDecodeError) as err:
+        raise E2HInputError(path, "<file>", f"cannot read ({err})") from None
+    lines = text.splitlines()
+    names: list[str] = []
+    parents: list[int] = []
+    offsets: list[list[float]] = []
+    channels: list[list[str]] = []
+    end_sites: dict[int, np.ndarray] = {}
+    stack: list[int] = []
+    in_end_site = False
+    pending: int | None = None  # joint opened by ROOT/JOINT whose '{' is awaited
+    i = 0
+    if not lines or lines[0].strip() != "HIERARCHY":
+        raise E2HInputError(path, "HIERARCHY", "file must start with HIERARCHY")
+    for i in range(1, len(lines)):
+        tokens = lines[i].split()
+        if not tokens:
+            continue
+        head = tokens[0]
+        where = f"line {i + 1}"
+        if head in ("ROOT", "JOINT"):
+            if len(tokens) < 2:
+                raise E2HInputError(path, f"{head} ({where})", "missing joint name")
+            if head == "ROOT" and names:
+                raise E2HInputError(path, f"ROOT ({where})", "only one ROOT is supported")
+            names.append(tokens[1])
+            parents.append(stack[-1] if stack else -1)
+            offsets.append([0.0, 0.0, 0.0])
+            channels.append([])
+            pending = len(names) - 1
+        elif head == "End":
+            in_end_site = True
+        elif head == "{":
+            if in_end_site:
+                continue
+            if pending is None:
+                raise E2HInputError(path, f"hierarchy ({where})", "unexpected '{'")
+            stack.append(pending)
+            pending = None
+        elif head == "}":
+            if in_end_site:
+                in_end_site = False
+            elif stack:
+                stack.pop()
+            else:
+                raise E2HInputError(path, f"hierarchy ({where})", "unbalanced '}'")
+        elif head == "OFFSET":
+            try:
+                values = [float(v) for v in tokens[1:4]]
+            except ValueError:
+                raise E2HInputError(path, f"OFFSET ({where})", "non-numeric value") from None
+            if len(values) != 3:
+                raise E2HInputError(path, f"OFFSET ({where})", "needs 3 numbers")
+            if in_end_site:
+                end_sites[stack[-1]] = np.array(values)
+            elif pending is not None or stack:
+                offsets[pending if pending is not None else stack[-1]] = values
+        elif head == "CHANNELS":
+            joint = stack[-1] if stack else None
+            try:
+                count = int(tokens[1])
+            except (IndexError, ValueError):
+                raise E2HInputError(path, f"CHANNELS ({where})", "missing channel count") from None
+            names_here = tokens[2:]
+            bad = [c for c in names_here
+                   if not re.fullmatch(r"[XYZ](position|rotation)", c)]
+            if joint is None or len(names_here) != count or bad:
+                raise E2HInputError(path, f"CHANNELS ({where})",
+                                    f"expected {count} of [XYZ]position/rotation, got "
+                                    f"{names_here}")
+            channels[joint] = names_here
+        elif head == "MOTION":
+            break
+        else:
+            raise E2HInputError(path, f"hierarchy ({where})", f"unknown keyword {head!r}")
+    else:
+        raise E2HInputError(path, "MOTION", "section missing")
+    if stack or not names:
+        raise E2HInputError(path, "HIERARCHY", "unbalanced braces or no joints")
+    try:
+        n_frames = int(lines[i + 1].split(":")[1])
+        frame_time = float(lines[i + 2].split(":")[1])
+    except (IndexError, ValueError):
+        raise E2HInputError(path, "MOTION Frames/Frame Time", "missing or not a number") from None
+    if frame_time <= 0:
+        raise E2HInputError(path, "MOTION Frame Time", f"must be > 0, got {frame_time}")
+    n_channels = sum(len(c) for c in channels)
+    rows = [ln for ln in lines[i + 3:] if ln.strip()]
+    if len(rows) < n_frames:
+        raise E2HInputError(path, "MOTION Frames", f"header says {n_frames} frames, file has "
+                            f"{len(rows)}")
+    try:
+        motion = np.array([[float(v) for v in row.split()] for row in rows[:n_frames]])
+    except ValueError:
+        raise E2HInputError(path, "MOTION", "non-numeric channel value") from None
+    if motion.ndim != 2 or motion.shape[1] != n_channels:
+        widths = sorted({len(r.split()) for r in rows[:n_frames]})
+        raise E2HInputError(path, "MOTION", f"each frame needs {n_channels} values (from the "
+                            f"CHANNELS lines), found {widths}")
+    if n_frames < 2:
+        raise E2HInputError(path, "MOTION Frames", "needs at least 2 frames")
+    bad = np.argwhere(~np.isfinite(motion))
+    if len(bad):
+        frame, column = (int(v) for v in bad[0])
+        labels = [f"{name} {chan}" for name, chans in zip(names, channels, strict=True)
+                  for chan in chans]
+        raise E2HInputError(path, f"MOTION frame {frame} channel {labels[column]}",
+                            f"non-finite value {motion[frame, column]} ({len(bad)} non-finite "
+                            f"values in {len(np.unique(bad[:, 0]))} frames; frames count from 0)")
+    return BvhSkeleton(names=names, parents=parents, offsets=np.array(offsets),
+                       channels=channels, end_sites=end_sites, motion=motion,
+                       frame_time=frame_time)
+
+
+def bvh_forward_kinematics(skel: BvhSkeleton) -> tuple[np.ndarray, np.ndarray]:
+    """Global joint positions (T, J, 3) and rotations (T, J, 3, 3), file units and axes.
+
+    Rotation channels of a joint compose in the order listed (``Zrotation Yrotation Xrotation``
+    → R = Rz · Ry · Rx, i.e. intrinsic ZYX); position channels replace the rest offset.
+    """
+    n_frames = skel.motion.shape[0]
+    n_joints = len(skel.names)
+    positions = np.zeros((n_frames, n_joints, 3))
+    rotations = np.zeros((n_frames, n_joints, 3, 3))
+    column = 0
+    for j in range(n_joints):
+        chans = skel.channels[j]
+        values = skel.motion[:, column:column + len(chans)]
+        column += len(chans)
+        local_pos = np.broadcast_to(skel.offsets[j], (n_frames, 3)).copy()
+        rot_axes = ""
+        rot_cols = []
+        for k, name in enumerate(chans):
+            if name.endswith("position"):
+                local_pos[:, _AXES[name[0]]] = values[:, k]
+            else:
+                rot_axes += name[0]
+                rot_cols.append(k)
+        if rot_axes:
+            local_rot = Rotation.from_euler(rot_axes.upper(), values[:, rot_cols],
+                                            degrees=True).as_matrix()
+        else:
+            local_rot = np.broadcast_to(np.eye(3), (n_frames, 3, 3))
+        parent = skel.parents[j]
+        if parent < 0:
+            positions[:, j] = local_pos
+            rotations[:, j] = local_rot
+        else:
+            positions[:, j] = positions[:, parent] + np.einsum(
+                "tij,tj->ti", rotations[:, parent], local_pos)
+            rotations[:, j] = rotations[:, parent] @ local_rot
+    return positions, rotations
+
+
+def bvh_stature_units(skel: BvhSkeleton, up_axis: int = 1) -> float:
+    """Rest stature in file units: the straightened length of the leg chain plus the head chain.
+
+    The leg chain runs from the root to the lowest rest-pose End Site (the toe), the head chain to
+    the highest (the head). Bones are counted with their full length when they point mostly up or
+    down in the rest pose (so splayed rest legs, like CMU's 20-degree ones, do not shorten the
+    estimate) and skipped when mostly horizontal (the foot). scale = ``stature_m / stature``.
+    """
+    rest = BvhSkeleton(skel.names, skel.parents, skel.offsets, skel.channels, skel.end_sites,
+                       np.zeros((1, skel.motion.shape[1])), skel.frame_time)
+    positions, rotations = bvh_forward_kinematics(rest)
+    if not rest.end_sites:
+        raise ValueError("skeleton has no End Site")
+    tips = {j: positions[0, j] + rotations[0, j] @ off for j, off in rest.end_sites.items()}
+    lowest = min(tips, key=lambda j: tips[j][up_axis])
+    highest = max(tips, key=lambda j: tips[j][up_axis])
+
+    def vertical_length(joint: int, tip_offset: np.ndarray) -> float:
+        bones = [tip_offset]
+        while joint > 0:
+            bones.append(skel.offsets[joint])
+            joint = skel.parents[joint]
+        lengths = [np.linalg.norm(b) for b in bones]
+        return float(sum(n for b, n in zip(bones, lengths, strict=True)
+                         if n > 0 and abs(b[up_axis]) >= 0.5 * n))
+
+    return (vertical_length(lowest, rest.end_sites[lowest])
+            + vertical_length(highest, rest.end_sites[highest]))
+
+
+def drop_reference_frame(positions: np.ndarray, factor: float = 5.0) -> int:
+    """Number of leading frames to drop (0 or 1): a rest/T-pose reference frame that some BVH
+    conversions (e.g. CMU's) put first is discontinuous with the motion that follows.
+
+    Args:
+        positions: (T, J, 3) global joint positions.
+    """
+    if positions.shape[0] < 4:
+        return 0
+    steps = np.abs(np.diff(positions, axis=0)).max(axis=(1, 2))
+    typical = np.percentile(steps[1:], 99)
+    return int(steps[0] > factor * max(typical, 1e-9))

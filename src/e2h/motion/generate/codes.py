@@ -1,0 +1,49 @@
+"""The tokenizer applied to clips: its model file, code sequences and VQ round trips."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from e2h.motion.generate.features import (
+    Normalizer,
+    features_to_joints,
+    heading_angles,
+    joints_to_features,
+)
+from e2h.motion.generate.tokenizer import DOWNSAMPLE, MotionTokenizer, load_tokenizer_state
+from e2h.motion.models import load_torch
+
+
+def load_tokenizer(path: Path | str) -> tuple[MotionTokenizer, Normalizer]:
+    """The tokenizer and its feature normaliser from a model file (``tokenizer.pt``)."""
+    state = load_torch(path)
+    return load_tokenizer_state(state), Normalizer.from_state(state["normalizer"])
+
+
+def code_sequences(tokenizer: MotionTokenizer, normalizer: Normalizer, joints: np.ndarray
+                   ) -> list[list[int]]:
+    """The clip's code sequences at the :data:`DOWNSAMPLE` phase offsets (LM training data)."""
+    feats = normalizer.normalize(joints_to_features(joints)).astype(np.float32)
+    out = []
+    for offset in range(DOWNSAMPLE):
+        part = feats[offset:]
+        if len(part) >= DOWNSAMPLE:
+            out.append(tokenizer.encode(torch.from_numpy(part)[None])[0].tolist())
+    return out
+
+
+def reconstruct(tokenizer: MotionTokenizer, normalizer: Normalizer, joints: np.ndarray
+                ) -> tuple[np.ndarray, np.ndarray]:
+    """(reference joints, VQ round-trip joints), both (T', 24, 3) with T' = the feature frames
+    cropped to a multiple of 4, starting at the clip's first heading and position."""
+    feats = joints_to_features(joints)
+    n = (len(feats) // DOWNSAMPLE) * DOWNSAMPLE
+    feats = feats[:n]
+    codes = tokenizer.encode(torch.from_numpy(normalizer.normalize(feats).astype(np.float32))[None])
+    recon = normalizer.denormalize(tokenizer.decode(codes)[0].numpy().astype(np.float64))
+    theta0, pos0 = float(heading_angles(joints[:1])[0]), joints[0, 0, :2]
+    return (features_to_joints(feats, heading0=theta0, position0=pos0),
+            features_to_joints(recon, heading0=theta0, position0=pos0))

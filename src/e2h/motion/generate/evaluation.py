@@ -1,0 +1,193 @@
+"""The generation-evaluation protocol: real vs VQ reconstruction vs generated (vs robot clips).
+
+Sets, each judged by the motion judge (:mod:`e2h.motion.judge`, trained on the training set
+only): the held-out library clips ("real"; its FID is the floor, training clips vs held out),
+their VQ round trips through the tokenizer (plus the MPJPE to the reference, global and
+root-relative, cm), the generated clips, and, when given, the robot clips of the library and of
+the generated clips (keypoints by forward kinematics). Per set: R-precision top 1–3, FID to the
+real set, diversity, multimodality and the judge's top-1 accuracy
+(:mod:`e2h.motion.generate.metrics`, each set from a fresh generator of the config seed).
+
+Outputs: ``generation_eval.tsv`` (:data:`TABLE_COLUMNS`, one row per set), the same as markdown
+(``.md``) and a ``.json`` with the rows, the judge's per-keyword accuracy per set, the mean
+retargeting metrics of the robot clips and the number of training clips.
+"""
+
+from __future__ import annotations
+
+import csv
+import logging
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from e2h.formats.motion_clip import load_clip
+from e2h.formats.skeleton import JOINT_INDEX
+from e2h.io_utils import atomic_path, write_json
+from e2h.motion.dataset import load_training_set
+from e2h.motion.generate.codes import load_tokenizer, reconstruct
+from e2h.motion.generate.features import mpjpe
+from e2h.motion.generate.metrics import (
+    diversity,
+    fid,
+    multimodality,
+    r_precision,
+    top1_accuracy,
+)
+from e2h.motion.generate.training_set import library_clip, split_library
+from e2h.motion.judge import Judge, load_robot_points
+from e2h.motion.retarget import clip_metrics
+from e2h.motion.settings import FeaturesSettings
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
+
+log = logging.getLogger(__name__)
+
+TABLE_COLUMNS = ("set", "n_clips", "r_precision_top1", "r_precision_top2", "r_precision_top3",
+                 "fid", "diversity", "multimodality", "judge_top1", "mpjpe_cm",
+                 "mpjpe_root_relative_cm")
+
+
+def set_metrics(judge: Judge, emb: np.ndarray, probs: np.ndarray, labels: np.ndarray,
+                reference: np.ndarray, seed: int) -> dict[str, float]:
+    """The table's metrics of one set: embeddings (N, E), probabilities (N, K), keyword labels
+    (N,), FID against the ``reference`` embeddings (M, E)."""
+    rng = np.random.default_rng(seed)
+    protos = judge.model.prototypes.numpy().astype(np.float64)
+    r = r_precision(emb, labels, protos, rng)
+    return {"n_clips": float(len(emb)), "r_precision_top1": r[1], "r_precision_top2": r[2],
+            "r_precision_top3": r[3], "fid": fid(reference, emb), "diversity": diversity(emb, rng),
+            "multimodality": multimodality(emb, labels, rng),
+            "judge_top1": top1_accuracy(probs, labels)}
+
+
+def judge_all(judge: Judge, points: Sequence[np.ndarray]) -> tuple[np.ndarray, np.ndarray]:
+    """Embeddings (N, E) and probabilities (N, K) of keypoint sequences (T_i, J, 3)."""
+    out = [judge.judge(p) for p in points]
+    return np.stack([e for e, _ in out]), np.stack([p for _, p in out])
+
+
+def keyword_labels(judge: Judge, keywords: Sequence[str], where: str) -> np.ndarray:
+    """The judge's indices of ``keywords``.
+
+    Raises:
+        ValueError: a keyword the judge does not know (naming the set ``where``).
+    """
+    index = {k: i for i, k in enumerate(judge.keywords)}
+    unknown = sorted(set(keywords) - set(index))
+    if unknown:
+        raise ValueError(f"{where}: keywords {unknown} unknown to the judge "
+                         f"({', '.join(judge.keywords)})")
+    return np.array([index[k] for k in keywords])
+
+
+def per_keyword(labels: np.ndarray, probs: np.ndarray, keywords: Sequence[str]
+                ) -> dict[str, float]:
+    """The judge's top-1 accuracy per keyword present in ``labels``."""
+    return {keywords[k]: float((probs[labels == k].argmax(1) == k).mean())
+            for k in np.unique(labels)}
+
+
+def evaluate_generation(training_set: Path, tokenizer_path: Path, judge_path: Path,
+                        library: Sequence[Path], generated: Sequence[Path],
+                        robot_library: Sequence[Path], robot_generated: Sequence[Path],
+                        features: FeaturesSettings, seed: int, robot: RobotModel | None,
+                        out: Path) -> dict[str, float]:
+    """Run the protocol of the module docstring and write its three files (``out`` and the
+    ``.md``/``.json`` beside it); returns the metrics flat (``<set>_<metric>``, then
+    ``retarget_<generated|library>_<metric>``) for MLflow.
+
+    Raises:
+        ValueError: no held-out library clip, or a keyword the judge does not know.
+    """
+    judge = Judge.load(judge_path)
+    idx = [JOINT_INDEX[n] for n in judge.names]
+    tokenizer, normalizer = load_tokenizer(tokenizer_path)
+    _, held = split_library(library, features.library_train_fraction, seed)
+    if not held:
+        raise ValueError("no held-out library clips: lower motion.features."
+                         "library_train_fraction")
+    real = [library_clip(p) for p in held]
+    train = load_training_set(training_set)
+    train_emb, _ = judge_all(judge, [c.joints[:, idx] for c in train])
+    real_emb, real_probs = judge_all(judge, [c.joints[:, idx] for c in real])
+    real_labels = keyword_labels(judge, [c.keyword for c in real], "library")
+    pairs = [reconstruct(tokenizer, normalizer, c.joints) for c in real]
+    rec_emb, rec_probs = judge_all(judge, [b[:, idx] for _, b in pairs])
+    gen_clips = [load_clip(p) for p in generated]
+    gen_emb, gen_probs = judge_all(judge, [c.joints[:, idx] for c in gen_clips])
+    gen_labels = keyword_labels(judge, [c.keyword for c in gen_clips], "generated")
+    rows = {
+        # the real set's FID is the floor: training clips vs held-out clips
+        "real (held-out library)": set_metrics(judge, real_emb, real_probs, real_labels,
+                                               real_emb, seed)
+        | {"fid": fid(real_emb, train_emb)},
+        "VQ reconstruction": set_metrics(judge, rec_emb, rec_probs, real_labels, real_emb, seed)
+        | {"mpjpe_cm": 100 * float(np.mean([mpjpe(a, b) for a, b in pairs])),
+           "mpjpe_root_relative_cm": 100 * float(np.mean([mpjpe(a, b, root_relative=True)
+                                                          for a, b in pairs]))},
+        "generated": set_metrics(judge, gen_emb, gen_probs, gen_labels, real_emb, seed),
+    }
+    extra: dict[str, Any] = {"judge_per_keyword": {
+        "real": per_keyword(real_labels, real_probs, judge.keywords),
+        "generated": per_keyword(gen_labels, gen_probs, judge.keywords)}}
+    for name, paths in (("robot library", robot_library), ("robot generated", robot_generated)):
+        if not paths:
+            continue
+        clips = [load_robot_points(p, judge.names, robot) for p in paths]
+        emb, probs = judge_all(judge, [c.points for c in clips])
+        labels = keyword_labels(judge, [c.keyword for c in clips], name)
+        rows[name] = set_metrics(judge, emb, probs, labels, real_emb, seed)
+        extra["judge_per_keyword"][name.replace(" ", "_")] = per_keyword(labels, probs,
+                                                                         judge.keywords)
+    for name, paths in (("retarget_generated", robot_generated),
+                        ("retarget_library", robot_library)):
+        if not paths:
+            continue
+        per_clip = [clip_metrics(RobotClip.load(p, robot), robot) for p in paths]
+        extra[name] = {k: float(np.mean([m[k] for m in per_clip])) for k in per_clip[0]}
+        extra[name]["joint_limit_violations"] = float(
+            sum(m["joint_limit_violations"] for m in per_clip))
+    write_table(out, rows)
+    write_json(out.with_suffix(".json"), {"rows": rows, **extra, "n_training_clips": len(train)})
+    log.info("generation evaluation:\n%s", markdown(rows))
+    flat = {f"{_slug(s)}_{k}": v for s, r in rows.items() for k, v in r.items()}
+    for name in ("retarget_generated", "retarget_library"):
+        flat |= {f"{name}_{k}": v for k, v in (extra.get(name) or {}).items()}
+    return flat
+
+
+# --- the table --------------------------------------------------------------------------------
+
+def _slug(text: str) -> str:
+    return "".join(c if c.isalnum() else "_" for c in text.split(" (")[0]).strip("_")
+
+
+def _fmt(value: Any) -> str:
+    if isinstance(value, float):
+        return "" if np.isnan(value) else f"{value:.4g}"
+    return str(value)
+
+
+def write_table(path: Path, rows: Mapping[str, Mapping[str, float]]) -> None:
+    """The rows as a TSV (:data:`TABLE_COLUMNS`, ``%.4g``, empty for NaN or absent) and as
+    markdown beside it (``.md``), atomically."""
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
+        writer = csv.writer(handle, delimiter="\t", lineterminator="\n")
+        writer.writerow(TABLE_COLUMNS)
+        for name, row in rows.items():
+            writer.writerow([name] + [_fmt(row.get(c, float("nan"))) for c in TABLE_COLUMNS[1:]])
+    with atomic_path(path.with_suffix(".md")) as tmp:
+        tmp.write_text(markdown(rows) + "\n")
+
+
+def markdown(rows: Mapping[str, Mapping[str, float]]) -> str:
+    """The rows as a markdown table."""
+    head = "| " + " | ".join(TABLE_COLUMNS) + " |"
+    lines = [head, "|" + " --- |" * len(TABLE_COLUMNS)]
+    for name, row in rows.items():
+        lines.append("| " + " | ".join([name] + [_fmt(row.get(c, float("nan")))
+                                                 for c in TABLE_COLUMNS[1:]]) + " |")
+    return "\n".join(lines)
