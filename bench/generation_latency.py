@@ -24,10 +24,11 @@ import torch  # noqa: E402
 
 from e2h.config import load_config  # noqa: E402
 from e2h.motion.generate import MotionGenerator, description, generated_clip  # noqa: E402
-from e2h.motion.lm import sample_codes  # noqa: E402
-from e2h.motion.retarget import retarget_clip, retarget_settings  # noqa: E402
+from e2h.motion.generate.lm import sample_codes  # noqa: E402
+from e2h.motion.retarget import RetargetSettings, retarget_clip  # noqa: E402
 from e2h.robot.model import RobotModel  # noqa: E402
 from e2h.robot.spec import tienkung_lite  # noqa: E402
+from e2h.settings import from_config  # noqa: E402
 
 
 def main() -> None:
@@ -40,7 +41,7 @@ def main() -> None:
     torch.set_num_threads(1)
     generator = MotionGenerator.load(args.models / "tokenizer.pt", args.models / "lm.pt")
     robot = RobotModel.load(tienkung_lite())
-    settings = retarget_settings(load_config())
+    settings = from_config(RetargetSettings, load_config())
     sizes = generator.lm.sizes
     print(f"LM d={sizes.d_model} layers={sizes.n_layers} vocab={sizes.vocab_size}; tokenizer "
           f"width={generator.tokenizer.sizes.width} codes={generator.tokenizer.sizes.n_codes}; "

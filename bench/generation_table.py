@@ -4,10 +4,10 @@ start-up), timed per step; prints the held-out table and the training time per m
 Run by hand:  .venv/bin/python bench/generation_table.py --preset default --workdir /tmp/gen-default
 
 Steps: synthesise the library (`e2h synth motion`), import and retarget it through the library
-functions (robot clips for the judge's --robot rows), then each `e2h` command of the generation
-rules in process: motion-training-set,
-train-motion-tokenizer, train-motion-judge, train-motion-lm, generate-motion (+ retargeting),
-evaluate-motion-generation. One torch thread. MLflow logs go to <workdir>/results/mlflow.db.
+functions (robot clips for the judge's --robot rows), then each `e2h motion` action of the
+generation rules in process: training-set, train-tokenizer, train-judge, train-lm, generate
+(+ retargeting), evaluate-generation. One torch thread. MLflow logs go to
+<workdir>/results/mlflow.db.
 """
 
 from __future__ import annotations
@@ -19,6 +19,17 @@ import time
 from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
+
+from e2h.cli import main as e2h  # noqa: E402
+from e2h.config import deep_merge, load_config  # noqa: E402
+from e2h.formats.motion_clip import save_clip  # noqa: E402
+from e2h.motion.io import read_amass  # noqa: E402
+from e2h.motion.retarget import RetargetSettings, retarget_clip  # noqa: E402
+from e2h.motion.sources import generated_names, motion_clips  # noqa: E402
+from e2h.paths import WorkflowPaths  # noqa: E402
+from e2h.robot.model import RobotModel  # noqa: E402
+from e2h.robot.spec import robot_spec_from_config  # noqa: E402
+from e2h.settings import from_config  # noqa: E402
 
 
 def main() -> None:
@@ -38,12 +49,6 @@ def main() -> None:
     args.workdir.mkdir(parents=True, exist_ok=True)
     os.chdir(args.workdir)
     os.environ.pop("MLFLOW_TRACKING_URI", None)
-
-    from e2h.cli import main as e2h
-    from e2h.config import deep_merge, load_config
-    from e2h.motion.generate import generated_names
-    from e2h.motion.sources import motion_clips
-    from e2h.paths import WorkflowPaths
 
     config = load_config(overrides=deep_merge({"preset": args.preset},
                                               json.loads(args.config_json)))
@@ -66,18 +71,12 @@ def main() -> None:
     robot_library = [str(paths.robot_clip(c)) for c in sorted(clips)]
     if not (args.skip_library or args.evaluate_only):
         if not args.reuse_synth:
-            step("synth-motion", ["synth-motion", "--config-json", cfg, "--out-dir",
+            step("synth-motion", ["synth", "motion", "--config-json", cfg, "--out-dir",
                                   str(paths.synth_motion_dir)])
         # The library side through the library functions (the rules' commands also draw a
         # figure and log one MLflow run per clip, which is not what this measures).
-        from e2h.formats.motion_clip import save_clip
-        from e2h.motion.io import read_amass
-        from e2h.motion.retarget import retarget_clip, retarget_settings
-        from e2h.robot.model import RobotModel
-        from e2h.robot.spec import robot_spec_from_config
-
         robot = RobotModel.load(robot_spec_from_config(config))
-        settings = retarget_settings(config)
+        settings = from_config(RetargetSettings, config)
         for c in sorted(clips):
             start, start_cpu = time.perf_counter(), time.process_time()
             clip = read_amass(clips[c].path, keyword=clips[c].keyword)
@@ -96,22 +95,22 @@ def main() -> None:
     summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
     train = str(paths.motion_training_set)
     if not args.evaluate_only:
-        step("motion-training-set", ["motion-training-set", "--config-json", cfg, "--library",
+        step("motion-training-set", ["motion", "training-set", "--config-json", cfg, "--library",
                                      *library, "--out", train])
-        step("train-motion-tokenizer", ["train-motion-tokenizer", "--config-json", cfg,
+        step("train-motion-tokenizer", ["motion", "train-tokenizer", "--config-json", cfg,
                                         "--training-set", train, "--out", model["tokenizer"],
                                         "--summary", summary["tokenizer"]])
-        step("train-motion-judge", ["train-motion-judge", "--config-json", cfg, "--training-set",
+        step("train-motion-judge", ["motion", "train-judge", "--config-json", cfg, "--training-set",
                                     train, "--out", model["judge"], "--summary", summary["judge"]])
-        step("train-motion-lm", ["train-motion-lm", "--config-json", cfg, "--training-set", train,
-                                 "--tokenizer", model["tokenizer"], "--out", model["lm"],
+        step("train-motion-lm", ["motion", "train-lm", "--config-json", cfg, "--training-set",
+                                 train, "--tokenizer", model["tokenizer"], "--out", model["lm"],
                                  "--summary", summary["lm"]])
-        step("generate-motion", ["generate-motion", "--config-json", cfg, "--tokenizer",
+        step("generate-motion", ["motion", "generate", "--config-json", cfg, "--tokenizer",
                                  model["tokenizer"], "--lm", model["lm"], "--out-dir",
                                  str(paths.generated_clip("x").parent), "--robot-out-dir",
                                  str(paths.robot_generated_clip("x").parent)])
     step("evaluate-motion-generation", [
-        "evaluate-motion-generation", "--config-json", cfg, "--training-set", train,
+        "motion", "evaluate-generation", "--config-json", cfg, "--training-set", train,
         "--tokenizer", model["tokenizer"], "--judge", model["judge"], "--library", *library,
         "--generated", *[str(paths.generated_clip(n)) for n in names],
         "--robot-library", *([] if args.no_robot_library else robot_library),

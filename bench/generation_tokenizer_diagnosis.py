@@ -27,7 +27,8 @@ import torch  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.formats.skeleton import forward_kinematics  # noqa: E402
-from e2h.motion.features import (  # noqa: E402
+from e2h.motion.generate import generation_keywords, reconstruct  # noqa: E402
+from e2h.motion.generate.features import (  # noqa: E402
     ROOT_H,
     Normalizer,
     feature_weights,
@@ -36,14 +37,15 @@ from e2h.motion.features import (  # noqa: E402
     joints_to_features,
     mpjpe,
 )
-from e2h.motion.generate import (  # noqa: E402
-    generation_keywords,
-    reconstruct,
-    settings,
-    synthetic_training_clips,
-    tokenizer_sizes,
+from e2h.motion.generate.tokenizer import (  # noqa: E402
+    TokenizerSizes,
+    TokenizerTraining,
+    tokenizer_state,
 )
-from e2h.motion.tokenizer import tokenizer_state, train_tokenizer  # noqa: E402
+from e2h.motion.generate.tokenizer_training import train_tokenizer  # noqa: E402
+from e2h.motion.generate.training_set import synthetic_training_clips  # noqa: E402
+from e2h.motion.settings import FeaturesSettings, TokenizerSettings  # noqa: E402
+from e2h.settings import from_config  # noqa: E402
 from e2h.synth.motion import make_clip, variations  # noqa: E402
 
 
@@ -68,18 +70,23 @@ def main() -> None:
     args = parser.parse_args()
     torch.set_num_threads(1)
     config = load_config(overrides=deep_merge({"preset": "default"}, json.loads(args.overrides)))
-    train = synthetic_training_clips(config, generation_keywords(config))
+    features = from_config(FeaturesSettings, config)
+    train = synthetic_training_clips(generation_keywords(config),
+                                     features.train_variations_per_keyword,
+                                     config["motion"]["synth"]["duration_s"], config["seed"])
     held = held_out_library(config)
     feats = [joints_to_features(c.joints) for c in train]
     norm = Normalizer.fit(feats)
     normalised = [norm.normalize(f).astype(np.float32) for f in feats]
-    sizes, training = tokenizer_sizes(config, normalised[0].shape[1])
-    options = settings(config, "tokenizer")
-    print(sizes, training, {k: options[k] for k in ("root_weight", "rotation_weight")})
+    options = from_config(TokenizerSettings, config)
+    sizes = TokenizerSizes.from_settings(options, normalised[0].shape[1])
+    training = TokenizerTraining.from_settings(options)
+    print(sizes, training, {"root_weight": options.root_weight,
+                            "rotation_weight": options.rotation_weight})
     start, start_cpu = time.perf_counter(), time.process_time()
     model, history = train_tokenizer(
         normalised, sizes, training, int(config["seed"]), None,
-        feature_weights(float(options["root_weight"]), float(options["rotation_weight"])), norm)
+        feature_weights(float(options.root_weight), float(options.rotation_weight)), norm)
     print(f"train {time.perf_counter() - start:.0f} s wall, {time.process_time() - start_cpu:.0f}"
           f" s CPU; final", {k: round(v[-1], 4) for k, v in history.items()})
     if args.save:

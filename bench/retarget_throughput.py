@@ -14,6 +14,7 @@ from __future__ import annotations
 
 import argparse
 import os
+import tempfile
 import time
 from pathlib import Path
 
@@ -23,9 +24,12 @@ import mujoco  # noqa: E402
 import numpy as np  # noqa: E402
 
 from e2h.motion.io import read_amass, read_bvh  # noqa: E402
-from e2h.motion.retarget import DEFAULTS, DlsIK, scaled_targets  # noqa: E402
+from e2h.motion.retarget import DlsIK, RetargetSettings, scaled_targets  # noqa: E402
 from e2h.robot.model import RobotModel  # noqa: E402
 from e2h.robot.spec import tienkung_lite  # noqa: E402
+from e2h.synth.motion import synthesize_library  # noqa: E402
+
+DEFAULTS = RetargetSettings()   # the schema's motion.retarget
 
 CMU = Path(__file__).resolve().parents[1].parent / "shared" / "data" / "cmu_bvh"
 
@@ -36,10 +40,6 @@ def load_clips(paths: list[Path]):
         for f in sorted(path.glob("*.bvh")) if path.is_dir() else [path]:
             clips.append(read_bvh(f, keyword=f.stem.split("_")[-1]))
     if not clips:
-        import tempfile
-
-        from e2h.synth.motion import synthesize_library
-
         config = {"seed": 1, "vocabulary": {"words": ["walking", "running", "squatting"]},
                   "motion": {"synth": {"variations_per_keyword": 2, "duration_s": 3.0}}}
         with tempfile.TemporaryDirectory() as tmp:
@@ -56,7 +56,7 @@ def keypoint_error(robot, qpos, targets) -> float:
 
 
 def run_ours(robot, problems, iterations):
-    solver = DlsIK(robot, DEFAULTS | {"ik_iterations": iterations})
+    solver = DlsIK(robot, RetargetSettings(ik_iterations=iterations))
     frames, seconds, errs = 0, 0.0, []
     for targets, orientations, fps in problems:
         start = time.perf_counter()
@@ -68,7 +68,7 @@ def run_ours(robot, problems, iterations):
 
 
 def run_mink(robot, problems, iterations):
-    import mink
+    import mink  # heavy: optional, only this baseline needs it
 
     model = robot.model
     configuration = mink.Configuration(model)
@@ -76,7 +76,7 @@ def run_mink(robot, problems, iterations):
                             orientation_cost=0.0, lm_damping=1e-4)
              for name in robot.keypoint_names]
     root_task = mink.FrameTask(robot.spec.root_body, "body", position_cost=0.0,
-                               orientation_cost=np.sqrt(DEFAULTS["orientation_weight"]))
+                               orientation_cost=np.sqrt(DEFAULTS.orientation_weight))
     velocities = {j: float(v) for j, v in zip(robot.spec.joints, robot.velocity_limit,
                                               strict=True)}
     limits = [mink.ConfigurationLimit(model), mink.VelocityLimit(model, velocities)]
@@ -94,7 +94,7 @@ def run_mink(robot, problems, iterations):
                                                                        target))
             root_task.set_target(mink.SE3.from_rotation_and_translation(
                 mink.SO3.from_matrix(orientations[t]), np.zeros(3)))
-            n_iter = DEFAULTS["first_frame_iterations"] if t == 0 else iterations
+            n_iter = DEFAULTS.first_frame_iterations if t == 0 else iterations
             for _ in range(n_iter):
                 velocity = mink.solve_ik(configuration, [*tasks, root_task], 1.0 / fps, "daqp",
                                          damping=1e-4, limits=limits)
@@ -109,7 +109,7 @@ def run_mink(robot, problems, iterations):
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--clips", nargs="*", type=Path, default=[CMU] if CMU.is_dir() else [])
-    parser.add_argument("--iterations", type=int, default=DEFAULTS["ik_iterations"])
+    parser.add_argument("--iterations", type=int, default=DEFAULTS.ik_iterations)
     args = parser.parse_args()
     robot = RobotModel.load(tienkung_lite())
     clips = load_clips(args.clips)

@@ -14,7 +14,8 @@ from scipy.spatial.transform import Rotation
 from e2h.errors import E2HInputError
 from e2h.formats.motion_clip import load_clip, save_clip, write_amass_npz
 from e2h.formats.skeleton import forward_kinematics
-from e2h.motion.io import bvh_forward_kinematics, parse_bvh, read_amass, resample
+from e2h.motion.bvh import bvh_forward_kinematics, parse_bvh
+from e2h.motion.io import read_amass, resample
 
 
 def _tiny_bvh(path: Path, order: str, angles: tuple[float, float, float]) -> Path:

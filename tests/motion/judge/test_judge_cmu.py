@@ -13,7 +13,7 @@ import torch
 
 from e2h.config import load_config
 from e2h.formats.skeleton import JOINT_INDEX
-from e2h.motion.generate import synthetic_training_clips
+from e2h.motion.generate.training_set import synthetic_training_clips
 from e2h.motion.judge import (
     JudgeSizes,
     JudgeTraining,
@@ -22,6 +22,7 @@ from e2h.motion.judge import (
     load_human_points,
     train_judge,
 )
+from e2h.motion.settings import JudgeSettings
 from e2h.robot.spec import TIENKUNG_KEYPOINTS
 from e2h_testing import CMU_BVH_ROOT
 
@@ -42,20 +43,21 @@ def test_judge_cli_on_cmu_clips(cmu_root, tmp_path):
     """Trained on synthetic clips of all 24 keywords only; every CMU clip gets a row with the
     keyword from INDEX.tsv, a valid top-3 and probabilities that sum to at most 1."""
     torch.set_num_threads(1)
-    config = load_config() | {"seed": 3}
-    config["motion"]["features"]["train_variations_per_keyword"] = 4
+    config = load_config()
     words = config["vocabulary"]["words"]
-    clips = synthetic_training_clips(config, words)
+    clips = synthetic_training_clips(words, count=4,
+                                     duration_s=config["motion"]["synth"]["duration_s"], seed=3)
     names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
     idx = [JOINT_INDEX[n] for n in names]
     data = [(c.joints[:, idx], c.keyword) for c in clips]
     n_features = judge_features(data[0][0], names).shape[1]
     judge, history = train_judge(data, names, words, JudgeSizes(n_features, len(words), width=48,
                                                                 embed_dim=32, n_layers=3),
-                                 JudgeTraining(steps=250, lr=3e-3), seed=0)
+                                 JudgeTraining.from_settings(JudgeSettings(steps=250, lr=3e-3)),
+                                 seed=0)
     assert history["accuracy"][-1] > 0.7
     path = tmp_path / "judge.pt"
-    torch.save(judge.state(JudgeTraining()), path)
+    torch.save(judge.state(JudgeTraining.from_settings(JudgeSettings())), path)
     files = [str(cmu_root / f) for f in EXPECTED]
     done = subprocess.run([sys.executable, "-m", "e2h.cli", "motion", "judge", *files, "--judge",
                            str(path)], capture_output=True, text=True, timeout=300)

@@ -3,21 +3,19 @@
 from __future__ import annotations
 
 import csv
-from pathlib import Path
 
 import numpy as np
 import pytest
 
-from e2h.motion.evaluate import clip_metrics
 from e2h.motion.io import read_amass, read_bvh
-from e2h.motion.retarget import DEFAULTS, retarget_clip
+from e2h.motion.retarget import RetargetSettings, clip_metrics, retarget_clip
 from e2h.robot.clip import RobotClip
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 from e2h.synth.motion import synthesize_library
+from e2h_testing import CMU_BVH_ROOT
 
-SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
-CMU = SHARED_DATA / "cmu_bvh"
+CMU = CMU_BVH_ROOT
 
 
 @pytest.fixture(scope="module")
@@ -26,7 +24,7 @@ def robot():
 
 
 def _retarget(clip, robot, tmp_path):
-    result = retarget_clip(clip, robot, DEFAULTS)
+    result = retarget_clip(clip, robot, RetargetSettings())
     path = tmp_path / f"{clip.name}.npz"
     result.clip.save(path)
     saved = RobotClip.load(path, robot)

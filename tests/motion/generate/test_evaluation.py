@@ -1,0 +1,39 @@
+"""The generation-evaluation metrics and table."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+
+from e2h.motion.generate.evaluation import TABLE_COLUMNS, markdown, write_table
+from e2h.motion.generate.metrics import fid, r_precision
+
+
+def test_metrics_behave():
+    rng = np.random.default_rng(0)
+    a = rng.normal(size=(200, 4))
+    assert fid(a, a) == pytest.approx(0.0, abs=1e-6)
+    assert fid(a, a + 3.0) == pytest.approx(4 * 9.0, rel=1e-3)
+    protos = np.eye(4) * 10
+    labels = np.repeat(np.arange(4), 10)
+    perfect = protos[labels] + rng.normal(scale=0.1, size=(40, 4))
+    r = r_precision(perfect, labels, protos, rng)
+    assert r[1] == 1.0
+    wrong = protos[(labels + 1) % 4]
+    assert r_precision(wrong, labels, protos, rng)[1] == 0.0
+
+
+def test_table_writes_absent_and_nan_values_as_empty_cells(tmp_path):
+    rows = {"real (held-out library)": {"n_clips": 4.0, "fid": 0.123456, "diversity": np.nan},
+            "generated": {"n_clips": 2.0, "mpjpe_cm": 12.5}}
+    out = tmp_path / "eval.tsv"
+    write_table(out, rows)
+    lines = out.read_text().splitlines()
+    assert lines[0].split("\t") == list(TABLE_COLUMNS)
+    real = dict(zip(TABLE_COLUMNS, lines[1].split("\t"), strict=True))
+    assert real["set"] == "real (held-out library)" and real["n_clips"] == "4"
+    assert real["fid"] == "0.1235" and real["diversity"] == "" and real["mpjpe_cm"] == ""
+    generated = dict(zip(TABLE_COLUMNS, lines[2].split("\t"), strict=True))
+    assert generated["mpjpe_cm"] == "12.5" and generated["fid"] == ""
+    assert out.with_suffix(".md").read_text() == markdown(rows) + "\n"
+    assert markdown(rows).splitlines()[2].startswith("| real (held-out library) | 4 | ")

@@ -1,0 +1,47 @@
+"""The tokenizer: VQ round-trip error bound, codes per phase, the differentiable inverse."""
+
+from __future__ import annotations
+
+import numpy as np
+import torch
+
+from e2h.formats.skeleton import forward_kinematics
+from e2h.motion.generate import code_sequences, reconstruct
+from e2h.motion.generate.features import (
+    N_FEATURES,
+    features_to_joints,
+    joints_to_features,
+    mpjpe,
+)
+from e2h.motion.generate.tokenizer_training import recover_joints
+from e2h.synth.motion import Variation, make_clip
+
+
+def _clip_joints(keyword: str, **variation) -> np.ndarray:
+    poses, trans = make_clip(keyword, Variation(**variation))
+    return forward_kinematics(poses, trans)
+
+
+def test_tokenizer_round_trip_error_bound(models):
+    history = models["history"]
+    assert history["loss"][-1] < 0.5 * history["loss"][0]
+    tokenizer, normalizer = models["tokenizer"], models["normalizer"]
+    # A held-out clip (a variation the tokenizer never saw) and its codes: 1 per 4 frames.
+    joints = _clip_joints("running", speed=1.1, amplitude=0.95, duration_s=2.0)
+    ref, rec = reconstruct(tokenizer, normalizer, joints)
+    assert len(ref) == len(rec) == ((len(joints) - 1) // 4) * 4
+    error = mpjpe(ref, rec, root_relative=True)
+    # The trivial reconstruction (the training mean pose) is far worse than the VQ round trip.
+    mean_pose = features_to_joints(np.broadcast_to(normalizer.mean, (len(ref), N_FEATURES)))
+    baseline = mpjpe(ref, mean_pose, root_relative=True)
+    assert error < 0.12 and error < 0.5 * baseline, (error, baseline)
+    codes = code_sequences(tokenizer, normalizer, joints)
+    assert len(codes) == 4 and len(codes[0]) == (len(joints) - 1) // 4
+
+
+def test_recover_joints_matches_the_numpy_inverse():
+    """The tokenizer's differentiable inverse (position loss) equals features_to_joints."""
+    joints = _clip_joints("turning", style=1, duration_s=1.0)
+    feats = joints_to_features(joints)
+    back = recover_joints(torch.from_numpy(feats)[None])[0].numpy()
+    np.testing.assert_allclose(back, features_to_joints(feats), atol=1e-9)

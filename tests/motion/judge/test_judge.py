@@ -1,0 +1,73 @@
+"""The judge on a tiny synthetic set; its augmentation keeps the legs."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+
+from e2h.formats.skeleton import JOINT_INDEX, forward_kinematics
+from e2h.motion.generate.training_set import synthetic_training_clips
+from e2h.motion.judge import (
+    JudgeSizes,
+    JudgeTraining,
+    augment_points,
+    judge_features,
+    judge_joint_names,
+    train_judge,
+)
+from e2h.motion.settings import JudgeSettings
+from e2h.robot.spec import TIENKUNG_KEYPOINTS
+from e2h.synth.motion import Variation, make_clip
+
+WORDS = ["running", "jumping", "dancing", "battle", "cowboy", "walking"]
+
+
+def _clip_joints(keyword: str, **variation) -> np.ndarray:
+    poses, trans = make_clip(keyword, Variation(**variation))
+    return forward_kinematics(poses, trans)
+
+
+def test_judge_on_a_tiny_set():
+    torch.set_num_threads(1)
+    clips = synthetic_training_clips(WORDS, count=4, duration_s=2.0, seed=7)
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    idx = [JOINT_INDEX[n] for n in names]
+    data = [(c.joints[:, idx], c.keyword) for c in clips]
+    n_features = judge_features(data[0][0], names).shape[1]
+    judge, history = train_judge(data, names, WORDS, JudgeSizes(n_features, len(WORDS), width=32,
+                                                                embed_dim=16, n_layers=2),
+                                 JudgeTraining.from_settings(JudgeSettings(steps=150, lr=3e-3)),
+                                 seed=0)
+    assert history["accuracy"][-1] > 0.8
+    held = [(_clip_joints(w, speed=0.9, amplitude=1.05, duration_s=2.0)[:, idx], w) for w in WORDS]
+    correct = 0
+    for points, word in held:
+        emb, probs = judge.judge(points)
+        assert emb.shape == (16,) and probs.sum() == pytest.approx(1.0)
+        correct += WORDS[int(probs.argmax())] == word
+    assert correct >= 5
+
+
+def test_judge_augmentation_keeps_the_legs_and_changes_travel():
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    idx = {n: i for i, n in enumerate(names)}
+    points = _clip_joints("walking", duration_s=1.0)[:, [JOINT_INDEX[n] for n in names]]
+    straight = JudgeTraining.from_settings(JudgeSettings(), travel_scale=(2.0, 2.0),
+                                           yaw_rate_max=0.0, arm_rotation_deg=0.0,
+                                           shoulder_width_scale=(1.0, 1.0),
+                                           torso_height_scale=(1.0, 1.0))
+    out = augment_points(points, names, np.random.default_rng(0), straight)
+    travel = np.linalg.norm(points[-1, 0, :2] - points[0, 0, :2])
+    assert np.linalg.norm(out[-1, 0, :2] - out[0, 0, :2]) == pytest.approx(2 * travel)
+    np.testing.assert_allclose(out - out[:, :1], points - points[:, :1], atol=1e-12)
+    turned = augment_points(points, names, np.random.default_rng(0),
+                            JudgeTraining.from_settings(JudgeSettings()))
+    knee = idx["left_knee"]
+    for a, b in ((points, turned),):
+        thigh_a = a[:, knee] - a[:, 0]
+        thigh_b = b[:, knee] - b[:, 0]
+        np.testing.assert_allclose(np.linalg.norm(thigh_a, axis=1),
+                                   np.linalg.norm(thigh_b, axis=1), atol=1e-9)
+        np.testing.assert_allclose(thigh_a[:, 2], thigh_b[:, 2], atol=1e-9)
+    assert np.isfinite(turned).all() and not np.allclose(turned, points)
