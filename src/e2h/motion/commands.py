@@ -14,7 +14,7 @@ import argparse
 import logging
 import sys
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from e2h.cli_args import add_config_argument, config_from_json
 from e2h.motion.library import import_clips
@@ -32,6 +32,9 @@ from e2h.paths import WorkflowPaths
 from e2h.robot.spec import robot_spec_from_config
 from e2h.settings import as_dict, from_config
 from e2h.tracking import RunKey, log_run
+
+if TYPE_CHECKING:
+    from e2h.robot.model import RobotModel
 
 log = logging.getLogger(__name__)
 
@@ -144,8 +147,8 @@ def _threads(n: int) -> None:
     set_threads(n)
 
 
-def _robot(config: dict[str, Any]):
-    """The configured robot (``robot`` section; the Tien Kung Lite when absent)."""
+def _robot(config: dict[str, Any]) -> RobotModel:
+    """The configured robot (the ``robot`` section; its nulls: the built-in Tien Kung Lite)."""
     from e2h.robot.model import RobotModel  # heavy: mujoco, for the actions with a robot
 
     return RobotModel.load(robot_spec_from_config(config))
