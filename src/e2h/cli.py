@@ -35,7 +35,7 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "control": ("physics check, feasible references, AMP policies, evaluation, renders",
                 ("e2h.control.commands",)),
     "closedloop": ("executions, closed-loop episodes, summary and report section",
-                   ("e2h.closedloop.commands", "e2h.closedloop.report")),
+                   ("e2h.closedloop.commands",)),
     "report": ("per-subject and across-subject HTML reports", ("e2h.report.commands",)),
 }
 

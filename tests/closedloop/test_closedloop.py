@@ -6,11 +6,11 @@ import numpy as np
 import pandas as pd
 import pytest
 
-from e2h.closedloop.commands import PAPER_SUCCESS, policy_assignment, summary_rows
 from e2h.closedloop.episode import AttemptTiming, classify, run_episode
-from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable
+from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable, policy_assignment
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
 from e2h.closedloop.strategies import FeedbackAwareStrategy, NaiveStrategy, make_strategy
+from e2h.closedloop.summary import PAPER_SUCCESS, summary_rows
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
 

@@ -7,7 +7,9 @@ import numpy as np
 import pytest
 from gymnasium.utils.env_checker import check_env
 
-from e2h.control.env import ENV_ID, TienKungEnv, observation_dim
+from e2h.control.env import ENV_ID, TienKungEnv
+from e2h.control.observation import observation_dim
+from e2h.control.settings import ControlSettings, EnvSettings
 from e2h.errors import E2HInputError
 
 
@@ -53,7 +55,8 @@ def test_lying_robot_terminates(wave_clips):
 
 
 def test_residual_and_absolute_actions(wave_clips):
-    env = TienKungEnv(clip_paths=wave_clips, settings={"env": {"action_mode": "absolute"}})
+    env = TienKungEnv(clip_paths=wave_clips,
+                      settings=ControlSettings(env=EnvSettings(action_mode="absolute")))
     env.reset(seed=0)
     target = env._targets(np.ones(20))
     np.testing.assert_allclose(target, env.robot.ctrl_high)
@@ -80,9 +83,10 @@ def test_bad_clip_names_file_and_field(tmp_path):
 
 def test_step_terms_and_fall_match_the_library_functions(wave_clips):
     """The env's step computes rewards and falls on cached reference rows; they must equal
-    rewards.tracking_terms / regulariser_terms / weighted_sum and env.is_fall on the same state."""
+    rewards.tracking_terms / regulariser_terms / weighted_sum and falls.is_fall on the same
+    state."""
     from e2h.control import rewards as R
-    from e2h.control.env import is_fall
+    from e2h.control.falls import is_fall
     from e2h.control.state import amp_state
 
     env = TienKungEnv(clip_paths=wave_clips, randomize=True)
@@ -99,13 +103,13 @@ def test_step_terms_and_fall_match_the_library_functions(wave_clips):
         terms = R.tracking_terms(d.qpos[robot.joint_qpos], ref.qpos[t, robot.joint_qpos], qd,
                                  ref.qvel[t, robot.joint_dof], d.site_xpos[robot.keypoint_sites],
                                  ref.keypoints[t], d.qpos[0:3], ref.qpos[t, 0:3], d.qpos[3:7],
-                                 ref.qpos[t, 3:7], env.reward_cfg["scales"])
+                                 ref.qpos[t, 3:7], env.rewards.scales)
         terms |= R.regulariser_terms(action, prev_action, qd, (qd - prev_qd) / env.dt,
-                                     info["torque"], env.effort, env.reward_cfg["scales"])
+                                     info["torque"], env.effort, env.rewards.scales)
         assert info["terms"] == pytest.approx(terms, rel=1e-12, abs=1e-12)
-        assert reward == pytest.approx(R.weighted_sum(terms, env.reward_cfg["weights"]),
+        assert reward == pytest.approx(R.weighted_sum(terms, env.rewards.weights),
                                        rel=1e-12)
-        assert terminated == is_fall(d, robot, ref.qpos[t], env.cfg)
+        assert terminated == is_fall(d, robot, ref.qpos[t], env.env_settings)
         np.testing.assert_array_equal(info["amp_obs"][len(info["amp_obs"]) // 2:],
                                       amp_state(d, robot))
         falls += terminated

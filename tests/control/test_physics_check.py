@@ -8,6 +8,7 @@ import pinocchio as pin
 import pytest
 
 from e2h.control.physics_check import PinocchioRobot, check_clip
+from e2h.control.settings import PhysicsCheckSettings
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 
@@ -43,7 +44,7 @@ def test_static_gravity_torques_match_mujoco_bias(robots):
 def test_slow_stand_is_feasible_and_a_floating_clip_is_not(robots, tmp_path, clip_writer):
     _, pr = robots
     ok = check_clip(clip_writer(tmp_path / "wave_00.npz", seconds=2.0, arm_amplitude=0.4), pr,
-                    {"friction": 1.0})
+                    PhysicsCheckSettings(friction=1.0))
     assert ok["peak_torque_ratio"] < 1.0
     assert ok["root_residual_over_weight"] < 0.05
     assert ok["zmp_outside_frac"] == 0.0
@@ -51,6 +52,6 @@ def test_slow_stand_is_feasible_and_a_floating_clip_is_not(robots, tmp_path, cli
     # the same motion 0.3 m in the air, labelled without contact: the root must be held up by
     # a non-physical force about the body weight
     air = check_clip(clip_writer(tmp_path / "air_00.npz", seconds=1.0, lift=0.3, contacts=False),
-                     pr, {"friction": 1.0})
+                     pr, PhysicsCheckSettings(friction=1.0))
     assert air["flight_frac"] == 1.0
     assert air["root_residual_mean_n"] == pytest.approx(pr.mass * 9.81, rel=0.05)

@@ -6,9 +6,9 @@ import numpy as np
 import pytest
 
 from e2h.control import rewards as R
-from e2h.control.settings import DEFAULTS
+from e2h.control.settings import RewardSettings
 
-SCALES = DEFAULTS["rewards"]["scales"]
+SCALES = RewardSettings().scales
 
 
 def _state(rng, n=20, k=13):

@@ -9,17 +9,19 @@ import pytest
 from stable_baselines3 import PPO
 
 from e2h.cli import main
-from e2h.control.commands import load_policy
-from e2h.control.env import TienKungEnv, observation_spec
+from e2h.control.env import TienKungEnv
 from e2h.control.evaluate import dtw_distance, evaluate, per_keyword
 from e2h.control.feasibility import make_feasible, save_feasible
+from e2h.control.observation import observation_spec
+from e2h.control.policy import NormalizedPolicy, load_obs_norm, load_policy
 from e2h.control.reference import load_reference
 from e2h.control.release import check_release
-from e2h.control.settings import control_settings
-from e2h.control.train import NormalizedPolicy, load_obs_norm, train_policy
+from e2h.control.settings import ControlSettings, EnvSettings
+from e2h.control.train import train_policy
 from e2h.errors import E2HInputError
 from e2h.robot.model import RobotModel
-from e2h.robot.spec import tienkung_lite
+from e2h.robot.spec import robot_spec_from_config, tienkung_lite
+from e2h.settings import from_config
 
 TINY = {"seed": 5, "robot": {},
         "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving"]},
@@ -27,12 +29,19 @@ TINY = {"seed": 5, "robot": {},
                             "batch_size": 64, "n_epochs": 1, "net_arch": [32, 32]},
                     "amp": {"hidden": [32, 32], "batch_size": 64, "epochs": 1},
                     "feasibility": {"passes": 2}}}
+CONTROL = from_config(ControlSettings, TINY)
+SPEC = tienkung_lite()
+
+
+def _train(config, clips, expert, out, **kwargs):
+    return train_policy(from_config(ControlSettings, config), SPEC, config["seed"], clips,
+                        expert, out, **kwargs)
 
 
 def test_feasibility_keeps_an_executed_slow_motion(wave_clips, tmp_path):
     sim = RobotModel.load(tienkung_lite(), 0.005)
     ref = load_reference(wave_clips[0], sim, 0.02)
-    result = make_feasible(sim, ref, control_settings(TINY), 4)
+    result = make_feasible(sim, ref, CONTROL.feasibility, CONTROL.env)
     assert result.survived and result.metrics["open_loop_survived"]
     assert result.metrics["kept_frames"] == ref.n_frames
     assert 0.0 < result.metrics["joint_rmse_rad"] < 0.1
@@ -46,10 +55,11 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     sim = RobotModel.load(tienkung_lite(), 0.005)
     feasible = []
     for clip in wave_clips:
-        result = make_feasible(sim, load_reference(clip, sim, 0.02), control_settings(TINY), 4)
+        result = make_feasible(sim, load_reference(clip, sim, 0.02), CONTROL.feasibility,
+                               CONTROL.env)
         feasible.append(tmp_path / f"feasible_{clip.name}")
         save_feasible(result, feasible[-1], "tienkung_lite")
-    summary = train_policy(TINY, wave_clips, feasible, tmp_path / "policy")
+    summary = _train(TINY, wave_clips, feasible, tmp_path / "policy")
     assert summary["timesteps"] >= 256 and summary["amp"] and summary["expert_source"] == "feasible"
     assert summary["amp_history"] and np.isfinite(summary["amp_history"][-1]["disc_loss"])
     # observations are standardised with the running statistics saved beside the zip
@@ -63,7 +73,7 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     raw_action, _ = model.model.predict(obs, deterministic=True)
     assert not np.allclose(action, raw_action)      # the normalisation is applied, not skipped
     assert action.shape == (20,)
-    rows = evaluate(env.references, control_settings(TINY), tienkung_lite(), policy=model,
+    rows = evaluate(env.references, CONTROL, SPEC, policy=model,
                     episodes=1, seed=1, randomize=False)
     table = per_keyword(rows)
     assert {(r["controller"], r["keyword"]) for r in table} == {
@@ -76,14 +86,14 @@ def test_tiny_policy_trains_saves_loads_and_runs(wave_clips, tmp_path):
     assert main(["control", "release", "--config-json", json.dumps(TINY), "--policy-dir",
                  str(tmp_path / "policy"), "--eval", str(tmp_path / "eval.json"), "--out-dir",
                  str(tmp_path / "release"), "--command", "pytest"]) == 0
-    loaded, disc, manifest = load_policy(tmp_path / "release", TINY, release=True)
+    loaded, disc, manifest = load_policy(tmp_path / "release", SPEC, CONTROL.env, release=True)
     assert manifest["timesteps"] == summary["timesteps"] and disc is not None
     np.testing.assert_allclose(loaded.predict(obs, deterministic=True)[0], action)
     # resuming starts from the saved weights (same action before any new update)
     from e2h.control.train import build_model, make_vec_env
 
-    venv = make_vec_env(env.references, control_settings(TINY), tienkung_lite(), 1, seed=0)
-    resumed = build_model(venv, control_settings(TINY), 0, None)
+    venv = make_vec_env(env.references, CONTROL, SPEC, 1, seed=0)
+    resumed = build_model(venv, CONTROL, 0, None)
     resumed.set_parameters(str(tmp_path / "policy" / "policy.zip"), device="cpu")
     np.testing.assert_allclose(resumed.predict(model.normalize(obs), deterministic=True)[0],
                                action, atol=1e-6)
@@ -94,20 +104,20 @@ def test_checkpoint_wall_budget_and_resume(wave_clips, tmp_path):
     config = TINY | {"control": TINY["control"] | {
         "amp": TINY["control"]["amp"] | {"enabled": False},
         "ppo": TINY["control"]["ppo"] | {"checkpoint_every": 128, "total_timesteps": 512}}}
-    first = train_policy(config | {"control": config["control"] | {"ppo": config["control"][
+    first = _train(config | {"control": config["control"] | {"ppo": config["control"][
         "ppo"] | {"max_wall_s": 1e-6}}}, wave_clips, [], tmp_path / "p")
     # the wall budget stops it during the first rollout: no update, nothing checkpointed yet
     assert first["stopped_at_wall_budget"] and first["timesteps"] < 512
-    full = train_policy(config, wave_clips, [], tmp_path / "p")
+    full = _train(config, wave_clips, [], tmp_path / "p")
     assert not full["stopped_at_wall_budget"] and full["timesteps"] == 512
     checkpoint = tmp_path / "p" / "checkpoint"
     done = json.loads((checkpoint / "curve.json").read_text())
     assert done["timesteps"] == 512 and len(done["curve"]) == 4
     assert (checkpoint / "obs_norm.npz").is_file() and (checkpoint / "policy.zip").is_file()
     # resuming a finished run trains nothing more; a larger total continues from its step count
-    again = train_policy(config, wave_clips, [], tmp_path / "q", resume_from=checkpoint)
+    again = _train(config, wave_clips, [], tmp_path / "q", resume_from=checkpoint)
     assert again["timesteps"] == 512 and again["resumed_from"] == str(checkpoint)
-    more = train_policy(config | {"control": config["control"] | {"ppo": config["control"][
+    more = _train(config | {"control": config["control"] | {"ppo": config["control"][
         "ppo"] | {"total_timesteps": 768}}}, wave_clips, [], tmp_path / "r",
         resume_from=checkpoint)
     assert more["timesteps"] == 768 and len(more["curve"]) == 6
@@ -144,7 +154,7 @@ def test_dtw_forgives_lag_but_not_wrong_motion():
 
 
 def test_mismatched_release_is_refused(tmp_path):
-    spec = observation_spec(control_settings({}), "tienkung_lite", 20)
+    spec = observation_spec(EnvSettings(), "tienkung_lite", 20)
     manifest = {"robot": "tienkung_lite", "obs_spec": spec, "command": "e2h control train",
                 "commit": "abc", "config_hash": "x", "timesteps": 1, "eval": []}
     path = tmp_path / "manifest.json"
@@ -215,7 +225,9 @@ def test_committed_release_matches_the_default_config_and_needs_its_obs_statisti
 
     release = REPO_ROOT / "resources" / "policies" / "multi"
     config = load_config(overrides={"preset": "default"})
-    policy, disc, manifest = load_policy(release, config, release=True)
+    spec = robot_spec_from_config(config)
+    env_settings = from_config(ControlSettings, config).env
+    policy, disc, manifest = load_policy(release, spec, env_settings, release=True)
     assert manifest["obs_normalized"] and disc is not None and policy.norm is not None
     env = TienKungEnv()
     obs, _ = env.reset(seed=0)
@@ -226,4 +238,4 @@ def test_committed_release_matches_the_default_config_and_needs_its_obs_statisti
     for name in ("manifest.json", "policy.zip"):
         shutil.copy2(release / name, copy / name)
     with pytest.raises(E2HInputError, match=r"manifest\.json: obs_normalized: .*obs_norm\.npz"):
-        load_policy(copy, config, release=True)
+        load_policy(copy, spec, env_settings, release=True)

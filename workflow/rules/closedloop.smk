@@ -5,9 +5,12 @@
 
 from functools import partial
 
-CLOSEDLOOP = config["closedloop"]
-CL_STRATEGIES = CLOSEDLOOP["strategies"]
-CL_DECODERS = CLOSEDLOOP["decoders"]
+from e2h.closedloop.settings import ClosedLoopSettings
+from e2h.settings import from_config
+
+CLOSEDLOOP = from_config(ClosedLoopSettings, config)
+CL_STRATEGIES = list(CLOSEDLOOP.strategies)
+CL_DECODERS = list(CLOSEDLOOP.decoders)
 
 _unknown = [d for d in CL_DECODERS if d not in config["decoder"]["decoders"]]
 if _unknown:
@@ -42,7 +45,7 @@ rule execute_motions:
     params:
         cfg=stage_config("vocabulary", "motion", "robot", "control", "closedloop"),
         policies=[f"{p}={POLICY_SOURCE[p]}" for p in POLICIES],
-        release="--release" if CONTROL["policy"] == "release" else "",
+        release="--release" if CONTROL.policy == "release" else "",
     log:
         "logs/closedloop/execute_motions.log",
     benchmark:
@@ -51,7 +54,7 @@ rule execute_motions:
     resources:
         mem_mb=2000,
         # measured: 96 rollouts + 48 kinematic verdicts in 34 s on a loaded core
-        runtime=_minutes(5, 0.05 * CLOSEDLOOP["rollouts_per_clip"], len(GENERATED_CLIPS)),
+        runtime=_minutes(5, 0.05 * CLOSEDLOOP.rollouts_per_clip, len(GENERATED_CLIPS)),
     conda:
         "../../envs/control.yaml"
     shell:

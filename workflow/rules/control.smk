@@ -5,19 +5,25 @@
 from functools import partial
 
 from e2h.control import clips as cp
+from e2h.control.settings import ControlSettings
+from e2h.settings import from_config
+from e2h.vocabulary import VocabularySettings
 
-CONTROL = config["control"]
+CONTROL = from_config(ControlSettings, config)
+CONTROL_VOCABULARY = from_config(VocabularySettings, config)
 CONTROL_DIR = PATHS.control_dir
-CONTROL_KEYWORDS = cp.control_keywords(config)
-POLICIES = cp.policies(config)
+CONTROL_KEYWORDS = cp.control_keywords(CONTROL, CONTROL_VOCABULARY)
+POLICIES = cp.policies(CONTROL, CONTROL_VOCABULARY)
 TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
-    config, {c: s for c, s in MOTION_CLIPS.items() if s.keyword in CONTROL_KEYWORDS}
+    CONTROL,
+    CONTROL_VOCABULARY,
+    {c: s for c, s in MOTION_CLIPS.items() if s.keyword in CONTROL_KEYWORDS},
 )
 CONTROL_CLIPS = sorted({c for v in list(TRAIN_CLIPS.values()) + list(EVAL_CLIPS.values()) for c in v})
 FEASIBLE_CLIPS = sorted({c for v in TRAIN_CLIPS.values() for c in v})
 POLICY_SOURCE = (
     {p: PATHS.release_dir / p for p in POLICIES}
-    if CONTROL["policy"] == "release"
+    if CONTROL.policy == "release"
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
 
@@ -28,7 +34,7 @@ if _empty:
         f"library (clips: {sorted(MOTION_CLIPS)[:6]}...)"
     )
 
-if CONTROL["policy"] == "release":
+if CONTROL.policy == "release":
     _missing = [p / "manifest.json" for p in POLICY_SOURCE.values() if not (p / "manifest.json").is_file()]
     if _missing:
         raise WorkflowError(
@@ -94,7 +100,7 @@ rule feasible_references:
     threads: 1
     resources:
         mem_mb=800,
-        runtime=_minutes(5, 0.05 * CONTROL["feasibility"]["passes"], len(FEASIBLE_CLIPS)),
+        runtime=_minutes(5, 0.05 * CONTROL.feasibility.passes, len(FEASIBLE_CLIPS)),
     conda:
         "../../envs/control.yaml"
     shell:
@@ -102,7 +108,7 @@ rule feasible_references:
         " --out-dir {params.out_dir} --summary {output.summary} > {log} 2>&1"
 
 
-if CONTROL["policy"] == "train":
+if CONTROL.policy == "train":
 
     rule train_policy:
         input:
@@ -144,7 +150,7 @@ rule evaluate_policy:
         cfg=stage_config("vocabulary", "robot", "control"),
         policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
         flags=lambda wc: " ".join(
-            (["--release"] if CONTROL["policy"] == "release" else [])
+            (["--release"] if CONTROL.policy == "release" else [])
             + (["--seen"] if EVAL_SEEN[wc.policy] else [])
         ),
     log:
@@ -154,7 +160,7 @@ rule evaluate_policy:
     threads: 1
     resources:
         mem_mb=1500,
-        runtime=lambda wc: _minutes(5, 0.1 * CONTROL["eval"]["episodes"], len(EVAL_CLIPS[wc.policy])),
+        runtime=lambda wc: _minutes(5, 0.1 * CONTROL.eval.episodes, len(EVAL_CLIPS[wc.policy])),
     conda:
         "../../envs/control.yaml"
     shell:

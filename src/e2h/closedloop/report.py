@@ -1,24 +1,30 @@
 """The closed-loop section of a subject's report: results, success vs budget, and renders of the
 robot's attempts in one example episode (MuJoCo offscreen playback of the executed
-trajectories)."""
+trajectories). :func:`closed_loop_fragment` is the ``e2h closedloop report`` action.
+
+MuJoCo must find an OpenGL platform for the renders (``MUJOCO_GL``, set by the command before
+this module is imported); without one the section says the renders were skipped."""
 
 from __future__ import annotations
 
-import argparse
-import json
-import logging
-import os
+import tempfile
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+import mujoco
 import numpy as np
 import pandas as pd
+from PIL import Image
 
-from e2h.cli_args import add_config_argument
+from e2h.closedloop.settings import ClosedLoopReportSettings
+from e2h.closedloop.summary import plot_success_curves, read_results, summary_rows
+from e2h.control.render import NoGLError, check_gl
+from e2h.control.settings import ControlSettings
+from e2h.reporting import ReportFragment
 from e2h.robot.clip import RobotClip
-
-log = logging.getLogger(__name__)
+from e2h.robot.model import RobotModel
+from e2h.robot.spec import RobotSpec
 
 TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder", "controller": "robot",
                  "strategy": "strategy", "success_rate": "success within budget",
@@ -28,17 +34,6 @@ TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder", "controller": "rob
                  "fail_fell": "failed: fell", "fail_wrong_motion": "failed: wrong motion"}
 PERCENT_COLUMNS = ("success within budget", "attempt top-1", "first-attempt top-1",
                    "failed: decoding", "failed: fell", "failed: wrong motion")
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("report", help="closed-loop section of a subject's "
-                              "report (results, success vs budget, renders of attempts)")
-    add_config_argument(p)
-    p.add_argument("--subject", required=True)
-    p.add_argument("--results", required=True, type=Path, nargs="+")
-    p.add_argument("--trajectories", required=True, type=Path, help="executed trajectories")
-    p.add_argument("--out", required=True, type=Path)
-    p.set_defaults(func=run_closed_loop_report)
 
 
 def example_episode(results: Sequence[Mapping[str, Any]]) -> tuple[dict, dict, str] | None:
@@ -57,8 +52,6 @@ def example_episode(results: Sequence[Mapping[str, Any]]) -> tuple[dict, dict, s
 
 def playback_frames(qpos: np.ndarray, model, renderer, n_frames: int) -> list[np.ndarray]:
     """``n_frames`` evenly spaced renders of a qpos trajectory (T, nq) (kinematic playback)."""
-    import mujoco
-
     data = mujoco.MjData(model)
     camera = "track" if mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, "track") >= 0 else -1
     frames = []
@@ -71,6 +64,7 @@ def playback_frames(qpos: np.ndarray, model, renderer, n_frames: int) -> list[np
 
 
 def attempt_caption(attempt: Mapping[str, Any], intent: str) -> str:
+    """One line on an attempt: decoded keyword, clip, what the robot did, verdict, seconds."""
     verdict = ("accepted" if attempt["outcome"] == "success"
                else f"rejected ({attempt['outcome'].replace('_', ' ')})")
     robot = "fell" if attempt["fell"] else f"judged as {attempt['judged'] or 'n/a'}"
@@ -81,8 +75,7 @@ def attempt_caption(attempt: Mapping[str, Any], intent: str) -> str:
 
 
 def subject_table(results: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
-    from e2h.closedloop.commands import summary_rows
-
+    """The subject's summary rows (no mean rows) with readable column names, shares as %."""
     rows = [r | {"vocab": f"{r['n_words']} words ({r['vocab']})"}
             for r in summary_rows(results) if r["subject"] != "mean"]
     table = pd.DataFrame(rows)[list(TABLE_COLUMNS)].rename(columns=TABLE_COLUMNS)
@@ -92,12 +85,14 @@ def subject_table(results: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
     return table
 
 
-def run_closed_loop_report(args: argparse.Namespace) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    from e2h.closedloop.commands import plot_success_curves
-    from e2h.reporting import ReportFragment
-
-    results = [json.loads(p.read_text()) for p in args.results]
+def closed_loop_fragment(result_paths: Sequence[Path], trajectories: Path,
+                         report: ClosedLoopReportSettings, control: ControlSettings,
+                         spec: RobotSpec, out: Path) -> None:
+    """The subject's closed-loop report fragment in ``out``: the results table, success vs
+    budget, and the example episode's attempts rendered from the executed trajectories in
+    ``trajectories`` (``report.attempts`` attempts, ``report.frames`` frames each, at the
+    ``control.render`` size)."""
+    results = read_results(result_paths)
     fragment = ReportFragment("Closed loop", order=80)
     budget = results[0]["budget_s"]
     fragment.add_table(subject_table(results), "closed_loop", "Closed-loop results",
@@ -106,8 +101,6 @@ def run_closed_loop_report(args: argparse.Namespace) -> int:
                                f"motion or {budget:g} s ran out (paper: 52.34 % for 6 words, "
                                f"38.22 % for 24). Failed attempts by first cause, as shares of "
                                f"all attempts.")
-    import tempfile
-
     with tempfile.TemporaryDirectory() as tmp:
         curve = Path(tmp) / "curve.png"
         plot_success_curves(results, curve)
@@ -116,33 +109,25 @@ def run_closed_loop_report(args: argparse.Namespace) -> int:
                                         "(dashed: naive, solid: feedback-aware).")
         chosen = example_episode(results)
         if chosen is not None:
-            add_attempt_renders(fragment, chosen, args, Path(tmp))
-    fragment.save(args.out)
-    return 0
+            add_attempt_renders(fragment, chosen, trajectories, report, control, spec,
+                                Path(tmp))
+    fragment.save(out)
 
 
-def add_attempt_renders(fragment, chosen: tuple[dict, dict, str], args: argparse.Namespace,
-                        tmp: Path) -> None:
+def add_attempt_renders(fragment: ReportFragment, chosen: tuple[dict, dict, str],
+                        trajectories: Path, report: ClosedLoopReportSettings,
+                        control: ControlSettings, spec: RobotSpec, tmp: Path) -> None:
     """Frame strips of the example episode's attempts, or a note when no GL is available."""
-    from PIL import Image
-
-    from e2h.control.commands import _sim_robot
-    from e2h.control.render import NoGLError, check_gl
-
     result, episode, controller = chosen
-    options = args.config.get("closedloop", {}).get("report", {})
-    n_attempts, n_frames = int(options.get("attempts", 3)), int(options.get("frames", 5))
-    settings, _, sim = _sim_robot(args.config)
-    model = sim.model
+    n_attempts, n_frames = int(report.attempts), int(report.frames)
+    model = RobotModel.load(spec, float(control.env.sim_dt)).model
     try:
         check_gl(model)
     except NoGLError as err:
         fragment.add_text(f"<p>Robot renders skipped: {err}</p>", "renders", "Robot attempts")
         return
-    import mujoco
-
-    render = settings["render"]
-    renderer = mujoco.Renderer(model, height=int(render["height"]), width=int(render["width"]))
+    render = control.render
+    renderer = mujoco.Renderer(model, height=int(render.height), width=int(render.width))
     try:
         for attempt in episode["attempts"][:n_attempts]:
             caption = attempt_caption(attempt, episode["intent"])
@@ -150,7 +135,7 @@ def add_attempt_renders(fragment, chosen: tuple[dict, dict, str], args: argparse
                 fragment.add_text(f"<p>{caption} (no generated clip of this motion)</p>",
                                   f"attempt{attempt['index']}", f"Attempt {attempt['index'] + 1}")
                 continue
-            path = args.trajectories / attempt["file"]
+            path = trajectories / attempt["file"]
             qpos = RobotClip.load(path).qpos
             frames = playback_frames(qpos, model, renderer, n_frames)
             strip = tmp / f"attempt{attempt['index']}.png"

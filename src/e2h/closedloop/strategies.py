@@ -16,11 +16,13 @@ which keywords were rejected.
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
-from typing import Any, Protocol
+from typing import Protocol
 
 import numpy as np
+
+from e2h.closedloop.settings import FeedbackAwareSettings
 
 EPS = 1e-6
 
@@ -74,12 +76,12 @@ class FeedbackAwareStrategy:
 STRATEGIES = ("naive", "feedback_aware")
 
 
-def make_strategy(name: str, options: Mapping[str, Any] | None = None) -> Strategy:
-    """The strategy ``name`` with its config options (``closedloop.feedback_aware``)."""
-    options = dict(options or {})
+def make_strategy(name: str, feedback_aware: FeedbackAwareSettings | None = None) -> Strategy:
+    """The strategy ``name``; ``feedback_aware`` holds its options (None: the defaults)."""
+    options = feedback_aware if feedback_aware is not None else FeedbackAwareSettings()
     if name == "naive":
         return NaiveStrategy()
     if name == "feedback_aware":
-        return FeedbackAwareStrategy(reject_weight=float(options.get("reject_weight", 0.1)),
-                                     memory=options.get("memory"))
+        return FeedbackAwareStrategy(reject_weight=float(options.reject_weight),
+                                     memory=options.memory)
     raise ValueError(f"unknown strategy {name!r} (choose one of {list(STRATEGIES)})")

@@ -35,8 +35,7 @@ imitation does not provide. What we reuse: SB3's PPO, rollout buffer, GAE and Ve
 
 from __future__ import annotations
 
-from collections.abc import Callable, Mapping, Sequence
-from typing import Any
+from collections.abc import Callable, Sequence
 
 import numpy as np
 import torch
@@ -46,7 +45,7 @@ from stable_baselines3.common.vec_env import VecEnv, VecEnvWrapper
 from torch import nn
 
 from e2h.control.rewards import style_reward
-from e2h.control.settings import DEFAULTS, _merge
+from e2h.control.settings import AmpSettings
 
 
 class Discriminator(nn.Module):
@@ -184,14 +183,14 @@ class AMPPPO(PPO):
 
     Args:
         expert: (N, 2F) expert AMP pairs (from :func:`e2h.control.expert.expert_pairs`).
-        amp: the ``control.amp`` settings.
+        amp: the ``control.amp`` settings (None: the defaults).
         amp_seed: seed of the discriminator's init and minibatch sampling.
         Other arguments go to :class:`stable_baselines3.PPO`.
     """
 
     def __init__(self, policy, env: VecEnv, expert: np.ndarray,
-                 amp: Mapping[str, Any] | None = None, amp_seed: int = 0, **kwargs):
-        cfg = _merge(DEFAULTS["amp"], amp or {})
+                 amp: AmpSettings | None = None, amp_seed: int = 0, **kwargs):
+        cfg = amp if amp is not None else AmpSettings()
         recorder = AMPRecorder(env)
         expert = np.asarray(expert, np.float32)
         super().__init__(policy, recorder, rollout_buffer_class=AMPRolloutBuffer,
@@ -201,25 +200,25 @@ class AMPPPO(PPO):
         self.amp_rng = np.random.default_rng(amp_seed)
         self.expert = expert
         mean, std = feature_stats(expert)
-        self.discriminator = Discriminator(expert.shape[1], cfg["hidden"], mean, std)
+        self.discriminator = Discriminator(expert.shape[1], cfg.hidden, mean, std)
         self.disc_optimizer = torch.optim.Adam(self.discriminator.parameters(),
-                                               lr=float(cfg["learning_rate"]),
-                                               weight_decay=float(cfg["weight_decay"]))
-        self.replay = ReplayBuffer(expert.shape[1], int(cfg["replay_size"]), self.amp_rng)
+                                               lr=float(cfg.learning_rate),
+                                               weight_decay=float(cfg.weight_decay))
+        self.replay = ReplayBuffer(expert.shape[1], int(cfg.replay_size), self.amp_rng)
         recorder.buffer = self.rollout_buffer
         self.rollout_buffer.style_fn = self.discriminator.style
-        self.rollout_buffer.style_weight = float(cfg["style_weight"])
+        self.rollout_buffer.style_weight = float(cfg.style_weight)
         self.amp_history: list[dict[str, float]] = []
 
     def train(self) -> None:
         buf = self.rollout_buffer
         self.replay.add(buf.amp_obs.reshape(-1, buf.amp_dim))
-        steps = int(self.amp_cfg["epochs"]) * max(
-            1, (buf.buffer_size * buf.n_envs) // int(self.amp_cfg["batch_size"]))
+        steps = int(self.amp_cfg.epochs) * max(
+            1, (buf.buffer_size * buf.n_envs) // int(self.amp_cfg.batch_size))
         stats = train_discriminator(self.discriminator, self.disc_optimizer, self.expert,
                                     self.replay, steps=steps,
-                                    batch_size=int(self.amp_cfg["batch_size"]),
-                                    grad_penalty=float(self.amp_cfg["grad_penalty"]),
+                                    batch_size=int(self.amp_cfg.batch_size),
+                                    grad_penalty=float(self.amp_cfg.grad_penalty),
                                     rng=self.amp_rng)
         if buf.last_style is not None:
             stats["style_reward"] = float(buf.last_style.mean())

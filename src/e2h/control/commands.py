@@ -1,32 +1,32 @@
 """``e2h control check-references | feasible-references | train | evaluate | release |
-render``. Each logs one MLflow run (:func:`e2h.tracking.log_run`)."""
+render``. Each parses its arguments, builds the settings, calls one library function and logs
+one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
 
 from __future__ import annotations
 
-import argparse
-import csv
-import json
-import logging
 import os
+
+# MuJoCo picks its OpenGL backend when it is first imported: offscreen EGL for `render`, unless
+# the caller chose one.
+os.environ.setdefault("MUJOCO_GL", "egl")
+
+import argparse
+import logging
 import sys
-import time
-from collections.abc import Mapping, Sequence
 from pathlib import Path
-from typing import Any
 
 from e2h.cli_args import add_config_argument
-from e2h.io_utils import atomic_path, write_json
+from e2h.config import config_hash
+from e2h.control.feasibility import feasible_references
+from e2h.control.physics_check import check_references
+from e2h.control.release import release_policy
+from e2h.control.render import NoGLError, render_policy
+from e2h.control.settings import ControlSettings
+from e2h.robot.spec import RobotSpec, robot_spec_from_config
+from e2h.settings import as_dict, from_config
+from e2h.tracking import RunKey, log_run
 
 log = logging.getLogger(__name__)
-
-PHYSICS_COLUMNS = ("clip", "keyword", "n_frames", "peak_torque_ratio", "worst_joint",
-                   "torque_over_limit_frac", "root_residual_mean_n", "root_residual_max_n",
-                   "root_residual_over_weight", "flight_frac", "pulling_contact_frac",
-                   "slipping_contact_frac", "zmp_outside_frac", "zmp_outside_max_cm", "diagnosis")
-FEASIBLE_COLUMNS = ("clip", "keyword", "n_frames", "survived", "survival_s",
-                    "open_loop_survived", "open_loop_survival_s", "kept_frames", "kept_fraction",
-                    "joint_rmse_rad", "kp_err_cm", "kp_err_local_cm", "root_drift_max_cm",
-                    "assist_force_first_pass_n")
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
@@ -98,276 +98,83 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.set_defaults(func=run_render_policy)
 
 
-def _write_tsv(path: Path, columns: Sequence[str], rows: Sequence[Mapping[str, Any]]) -> None:
-    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
-        writer = csv.writer(handle, delimiter="\t", lineterminator="\n")
-        writer.writerow(columns)
-        for row in rows:
-            writer.writerow([_fmt(row.get(c, "")) for c in columns])
-
-
-def _fmt(value) -> str:
-    return f"{value:.4g}" if isinstance(value, float) else str(value)
-
-
-def _sim_robot(config):
-    from e2h.control.settings import control_settings
-    from e2h.robot.model import RobotModel
-    from e2h.robot.spec import robot_spec_from_config
-
-    settings = control_settings(config)
-    spec = robot_spec_from_config(config)
-    sim = RobotModel.load(spec, float(settings["env"]["sim_dt"]))
-    return settings, spec, sim
+def _settings(args: argparse.Namespace) -> tuple[ControlSettings, RobotSpec]:
+    return from_config(ControlSettings, args.config), robot_spec_from_config(args.config)
 
 
 def run_check_references(args: argparse.Namespace) -> int:
-    import numpy as np
-
-    from e2h.control.physics_check import PinocchioRobot, check_clip, diagnosis
-    from e2h.tracking import RunKey, log_run
-
-    settings, spec, sim = _sim_robot(args.config)
-    pr = PinocchioRobot(spec, sim)
-    rows = []
-    start = time.perf_counter()
-    for path in args.clips:
-        row = check_clip(path, pr, settings["physics_check"])
-        row["diagnosis"] = diagnosis(row)
-        log.info("%s: %s", row["clip"], row["diagnosis"])
-        rows.append(row)
-    wall = time.perf_counter() - start
-    _write_tsv(args.out, PHYSICS_COLUMNS, rows)
-    write_json(args.out_json, {"robot": spec.name, "mass_kg": pr.mass, "clips": rows})
-    metrics = {"n_clips": float(len(rows)), "seconds": wall,
-               "clips_over_torque_limit": float(sum(r["peak_torque_ratio"] > 1 for r in rows)),
-               "peak_torque_ratio_max": float(max(r["peak_torque_ratio"] for r in rows)),
-               "zmp_outside_frac_mean": float(np.nanmean([r["zmp_outside_frac"] for r in rows])),
-               "root_residual_over_weight_max": float(max(r["root_residual_over_weight"]
-                                                          for r in rows))}
+    control, spec = _settings(args)
+    metrics = check_references(args.clips, spec, control.physics_check, control.env.sim_dt,
+                               args.out, args.out_json)
     log_run(args.config, RunKey(stage="check_references"), params={"robot": spec.name},
             metrics=metrics, artifacts=[args.out, args.out_json])
     return 0
 
 
 def run_feasible_references(args: argparse.Namespace) -> int:
-    from e2h.control.feasibility import make_feasible, save_feasible, summarize
-    from e2h.control.reference import load_reference
-    from e2h.tracking import RunKey, log_run
-
-    settings, spec, sim = _sim_robot(args.config)
-    decimation = int(settings["env"]["decimation"])
-    dt = sim.sim_dt * decimation
-    rows = []
-    for path in args.clips:
-        ref = load_reference(path, sim, dt)
-        result = make_feasible(sim, ref, settings, decimation)
-        save_feasible(result, args.out_dir / f"{Path(path).stem}.npz", spec.name)
-        log.info("%s: survived=%s (%.2f s of %.2f), open loop %.2f s, joint rmse %.3f rad",
-                 ref.name, result.survived, result.metrics["survival_s"], ref.duration,
-                 result.metrics["open_loop_survival_s"], result.metrics["joint_rmse_rad"])
-        rows.append(result.metrics)
-    _write_tsv(args.summary, FEASIBLE_COLUMNS, rows)
-    summary = summarize(rows)
-    write_json(args.summary.with_suffix(".json"), {"summary": summary, "clips": rows})
-    log.info("feasibility: %s", summary)
+    control, spec = _settings(args)
+    summary = feasible_references(args.clips, spec, control, args.out_dir, args.summary)
     log_run(args.config, RunKey(stage="feasible_references"),
-            params=dict(settings["feasibility"]), metrics=summary,
+            params=as_dict(control.feasibility), metrics=summary,
             artifacts=[args.summary, args.summary.with_suffix(".json")])
     return 0
 
 
 def run_train_policy(args: argparse.Namespace) -> int:
-    from e2h.control.settings import control_settings
-    from e2h.control.train import train_policy
-    from e2h.tracking import RunKey, log_run
+    # heavy: torch + stable_baselines3, which check-references, feasible-references and release
+    # never load
+    from e2h.control.train import train_policy, training_log
 
+    control, spec = _settings(args)
     # continue a stopped run from its checkpoint (absent → a fresh run)
-    resume = (args.out_dir / "checkpoint" if args.resume
-              or control_settings(args.config)["ppo"]["resume"] else None)
-    summary = train_policy(args.config, args.clips, args.expert, args.out_dir,
-                           total_timesteps=args.timesteps, resume_from=resume)
+    resume = args.out_dir / "checkpoint" if args.resume or control.ppo.resume else None
+    summary = train_policy(control, spec, int(args.config["seed"]), args.clips, args.expert,
+                           args.out_dir, total_timesteps=args.timesteps, resume_from=resume)
     log.info("%s: %d steps in %.0f s (%.0f steps/s), final success %s", args.name,
              summary["timesteps"], summary["wall_s"], summary["steps_per_s"],
              summary["curve"][-1]["success"] if summary["curve"] else "n/a")
-    history = {k: [r[k] for r in summary["curve"]] for k in ("success", "ep_len", "ep_return",
-                                                              "wall_s")}
-    for key in ("d_expert", "d_policy", "disc_loss", "style_reward"):
-        if summary["amp_history"] and key in summary["amp_history"][0]:
-            history[f"amp_{key}"] = [r[key] for r in summary["amp_history"]]
+    params, metrics, history = training_log(summary)
     log_run(args.config, RunKey(stage="train_policy", extra=(("policy", args.name),)),
-            params={"clips": ",".join(summary["clips"]), "amp": summary["amp"],
-                    "expert_source": summary["expert_source"]} | {
-                f"ppo.{k}": v for k, v in summary["settings"]["ppo"].items()},
-            metrics={"timesteps": summary["timesteps"], "wall_s": summary["wall_s"],
-                     "steps_per_s": summary["steps_per_s"]},
-            metric_history=history, artifacts=[args.out_dir / "train.json"])
+            params=params, metrics=metrics, metric_history=history,
+            artifacts=[args.out_dir / "train.json"])
     return 0
 
 
-def load_policy(policy_dir: Path, config, release: bool):
-    """(policy, discriminator or None, manifest or train.json) of a policy folder; the policy is
-    the SB3 model behind :class:`e2h.control.train.NormalizedPolicy` (``obs_norm.npz`` applied
-    when the folder has one), so ``predict`` takes raw env observations."""
-    import torch
-    from stable_baselines3 import PPO
-
-    from e2h.control.amp import Discriminator
-    from e2h.control.env import observation_spec
-    from e2h.control.release import check_release
-    from e2h.control.settings import control_settings
-    from e2h.errors import E2HInputError
-    from e2h.robot.spec import robot_spec_from_config
-
-    spec = robot_spec_from_config(config)
-    obs_spec = observation_spec(control_settings(config), spec.name, spec.n_joints)
-    if release:
-        info = check_release(policy_dir / "manifest.json", spec.name, obs_spec)
-    else:
-        path = policy_dir / "train.json"
-        info = json.loads(path.read_text()) if path.is_file() else {}
-        if info and info.get("obs_spec") != obs_spec:
-            raise E2HInputError(path, "obs_spec", f"{info.get('obs_spec')} != {obs_spec}")
-    zip_path = policy_dir / "policy.zip"
-    if not zip_path.is_file():
-        raise E2HInputError(zip_path, "<file>", "policy checkpoint does not exist")
-    from e2h.control.train import NormalizedPolicy, load_obs_norm
-
-    norm_path = policy_dir / "obs_norm.npz"
-    if info.get("obs_normalized") and not norm_path.is_file():
-        where = policy_dir / ("manifest.json" if release else "train.json")
-        raise E2HInputError(where, "obs_normalized", f"the policy was trained on normalised "
-                            f"observations, but {norm_path} (their statistics) is missing")
-    norm = load_obs_norm(norm_path) if norm_path.is_file() else None
-    model = NormalizedPolicy(PPO.load(str(zip_path), device="cpu"), norm)
-    if norm is not None and norm["mean"].shape != model.observation_space.shape:
-        raise E2HInputError(norm_path, "mean", f"shape {norm['mean'].shape}, the policy's "
-                                               f"observation is {model.observation_space.shape}")
-    disc = None
-    disc_path = policy_dir / "discriminator.pt"
-    if disc_path.is_file():
-        state = torch.load(disc_path, weights_only=True)
-        dims = [v.shape[0] for k, v in state.items() if k.endswith("weight") and "trunk" in k]
-        disc = Discriminator(state["mean"].shape[0], dims)
-        disc.load_state_dict(state)
-        disc.eval()
-    return model, disc, info
-
-
 def run_evaluate_policy(args: argparse.Namespace) -> int:
-    import torch
+    # heavy: torch + stable_baselines3 (see run_train_policy)
+    from e2h.control.evaluate import evaluate_policy
 
-    from e2h.control.evaluate import TABLE_COLUMNS, evaluate, per_keyword
-    from e2h.control.reference import load_references
-    from e2h.control.settings import seed_of
-    from e2h.tracking import RunKey, log_run
-
-    torch.set_num_threads(1)
-    settings, spec, sim = _sim_robot(args.config)
-    model, disc, info = (load_policy(args.policy_dir, args.config, args.release)
-                         if args.policy_dir else (None, None, {}))
-    dt = sim.sim_dt * int(settings["env"]["decimation"])
-    refs = load_references(args.clips, sim, dt)
-    start = time.perf_counter()
-    judge = None
-    if args.judge is not None:
-        from e2h.motion.generate import load_torch
-        from e2h.motion.judge import Judge
-
-        judge = Judge.from_state(load_torch(args.judge))
-    rows = evaluate(refs, settings, spec, policy=model, disc=disc,
-                    episodes=int(settings["eval"]["episodes"]), seed=seed_of(args.config, 13),
-                    randomize=bool(settings["eval"]["randomize"]), judge=judge)
-    table = per_keyword(rows)
-    for row in table:
-        row["clips"] = "seen" if args.seen else "held-out"
-    payload = {"policy": args.name, "release": args.release, "clips_seen_in_training": args.seen,
-               "randomized": bool(settings["eval"]["randomize"]),
-               "timesteps": info.get("timesteps"), "table": table, "episodes": rows,
-               "seconds": time.perf_counter() - start}
-    write_json(args.out, payload)
-    _write_tsv(args.table, (*TABLE_COLUMNS, "clips"), table)
-    for row in table:
-        log.info("%s", {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()})
-    metrics = {}
-    for row in table:
-        for key in ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s",
-                    "judged"):
-            metrics[f"{row['controller']}.{row['keyword']}.{key}"] = row[key]
+    control, spec = _settings(args)
+    metrics, clips = evaluate_policy(
+        args.name, args.clips, control, spec, int(args.config["seed"]),
+        policy_dir=args.policy_dir, release=args.release, seen=args.seen,
+        judge_path=args.judge, out_json=args.out, out_table=args.table)
     log_run(args.config, RunKey(stage="evaluate_policy", extra=(("policy", args.name),)),
-            params={"release": args.release, "seen": args.seen,
-                    "clips": ",".join(r.name for r in refs)},
+            params={"release": args.release, "seen": args.seen, "clips": ",".join(clips)},
             metrics=metrics, artifacts=[args.out, args.table])
     return 0
 
 
 def run_render_policy(args: argparse.Namespace) -> int:
-    os.environ.setdefault("MUJOCO_GL", "egl")
-    if "mujoco" in sys.modules and os.environ["MUJOCO_GL"] == "egl":
-        log.debug("mujoco already imported; MUJOCO_GL=%s", os.environ["MUJOCO_GL"])
-    from e2h.control.env import TienKungEnv
-    from e2h.control.reference import load_reference
-    from e2h.control.render import NoGLError, render_episode, save_gif, save_strip
-    from e2h.control.settings import seed_of
-    from e2h.tracking import RunKey, log_run
-
-    settings, spec, sim = _sim_robot(args.config)
-    model, _, _ = load_policy(args.policy_dir, args.config, release=(
-        args.policy_dir / "manifest.json").is_file())
-    dt = sim.sim_dt * int(settings["env"]["decimation"])
-    ref = load_reference(args.clip, sim, dt)
-    rcfg = settings["render"]
-    env = TienKungEnv(references=[ref], settings=settings, spec=spec, render_mode="rgb_array",
-                      randomize=False, random_start=False,
-                      render_size=(int(rcfg["height"]), int(rcfg["width"])))
+    control, spec = _settings(args)
     try:
-        frames, summary = render_episode(
-            env, lambda obs: model.predict(obs, deterministic=True)[0], 0,
-            seed_of(args.config, 17), int(rcfg["fps"]), float(rcfg["max_seconds"]))
+        summary = render_policy(args.clip, args.policy_dir, control, spec,
+                                int(args.config["seed"]), args.out, args.strip)
     except NoGLError as err:
         print(f"e2h control render: error: {err}", file=sys.stderr)
         return 3
-    finally:
-        env.close()
-    save_gif(frames, args.out, int(rcfg["fps"]))
-    save_strip(frames, args.strip)
-    log.info("%s on %s: %d frames, %.2f s, fell=%s", args.name, ref.name, len(frames),
-             summary["seconds"], summary["fell"])
-    log_run(args.config, RunKey(stage="render_policy", keyword=ref.keyword,
+    log.info("%s on %s: %d frames, %.2f s, fell=%s", args.name, summary["clip"],
+             summary["frames"], summary["seconds"], summary["fell"])
+    log_run(args.config, RunKey(stage="render_policy", keyword=summary["keyword"],
                                 extra=(("policy", args.name),)),
-            params={"clip": ref.name}, metrics={"seconds": summary["seconds"],
-                                                "fell": float(summary["fell"])},
+            params={"clip": summary["clip"]}, metrics={"seconds": summary["seconds"],
+                                                       "fell": float(summary["fell"])},
             artifacts=[args.out, args.strip])
     return 0
 
 
 def run_release_policy(args: argparse.Namespace) -> int:
-    import shutil
-
-    from e2h.config import config_hash
-    from e2h.errors import E2HInputError
-    from e2h.io_utils import atomic_dir
-    from e2h.tracking import git_commit
-
-    train = json.loads((args.policy_dir / "train.json").read_text())
-    try:
-        evaluation = json.loads(args.eval.read_text())
-    except (OSError, json.JSONDecodeError) as err:
-        raise E2HInputError(args.eval, "<file>", f"not a readable eval json ({err})") from None
-    if "table" not in evaluation:
-        raise E2HInputError(args.eval, "table", "missing")
-    manifest = {"robot": train["robot"], "obs_spec": train["obs_spec"],
-                "command": args.train_command, "commit": args.commit or git_commit(),
-                "config_hash": config_hash(args.config), "timesteps": train["timesteps"],
-                "clips": train["clips"], "eval": evaluation["table"],
-                "obs_normalized": bool(train.get("obs_normalized", False)),
-                "wall_s": train.get("wall_s"), "steps_per_s": train.get("steps_per_s"),
-                "stopped_at_wall_budget": train.get("stopped_at_wall_budget"),
-                "eval_clips_seen_in_training": evaluation.get("clips_seen_in_training")}
-    with atomic_dir(args.out_dir) as tmp:
-        for name in ("policy.zip", "obs_norm.npz", "discriminator.pt"):
-            if (args.policy_dir / name).is_file():
-                shutil.copy2(args.policy_dir / name, tmp / name)
-        write_json(tmp / "manifest.json", manifest)
+    release_policy(args.policy_dir, args.eval, args.out_dir, args.train_command, args.commit,
+                   config_hash(args.config))
     log.info("released %s → %s", args.policy_dir, args.out_dir)
     return 0

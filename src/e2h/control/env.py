@@ -6,21 +6,21 @@
   range is each joint's effort limit (MuJoCo clips the torque). ``residual`` (default): target =
   reference joint angles of the next frame + ``action_scale``·a, so a = 0 is the open-loop replay;
   ``absolute``: the joint range mapped onto [-1, 1]. Targets are clipped to the control range.
-* **Observation** (float32): root linear velocity in the base frame, now and averaged over the
-  last ``velocity_window`` steps; root angular velocity; gravity in the base frame; joint
-  positions (minus the default pose) and velocities (×0.1); foot contacts; the previous action;
-  then for each offset h in ``ref_horizon`` the reference frame t+h: its joint angles (minus the
-  default pose), its root position relative to the robot's (in the robot's heading frame), its
-  gravity in its base frame, its heading relative to the robot's (sin, cos), its root velocity in
-  its heading frame and its root height. Only reference frames, no clip identity or phase: one
-  policy runs clips it never saw.
+* **Observation** (float32, layout in :mod:`e2h.control.observation`): root linear velocity in the
+  base frame, now and averaged over the last ``velocity_window`` steps; root angular velocity;
+  gravity in the base frame; joint positions (minus the default pose) and velocities (×0.1); foot
+  contacts; the previous action; then for each offset h in ``ref_horizon`` the reference frame
+  t+h: its joint angles (minus the default pose), its root position relative to the robot's (in
+  the robot's heading frame), its gravity in its base frame, its heading relative to the robot's
+  (sin, cos), its root velocity in its heading frame and its root height. Only reference frames,
+  no clip identity or phase: one policy runs clips it never saw.
 * **Reset**: reference-state initialisation — a random clip, a random frame (leaving
   ``min_remaining_s``), the reference's qpos/qvel plus ``init_noise``; ``random_start=False``
   starts at frame 0 (evaluation).
-* **Termination** (fall, :func:`is_fall`): root below ``fall_height_m`` (or 0.25 m below a
-  reference that is itself that low: crawling, sitting), tilted more than ``max_tilt_deg`` from the
-  reference orientation, a non-foot robot geom on the floor (unless the reference is low), or the
-  root farther than ``max_root_error_m`` from the reference.
+* **Termination** (fall, :mod:`e2h.control.falls`): root below ``fall_height_m`` (or 0.25 m below
+  a reference that is itself that low: crawling, sitting), tilted more than ``max_tilt_deg`` from
+  the reference orientation, a non-foot robot geom on the floor (unless the reference is low), or
+  the root farther than ``max_root_error_m`` from the reference.
   **Truncation**: the end of the clip or ``max_episode_s``.
 * **Info**: ``amp_obs`` (the AMP feature pair (s, s′) of the step, for :mod:`e2h.control.amp`),
   the reward terms, the actuator torques and the fall flag (tracking errors are computed by
@@ -33,7 +33,6 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -42,82 +41,15 @@ import mujoco
 import numpy as np
 
 from e2h.control import rewards as R
-from e2h.control.reference import Reference, annotate, load_references
-from e2h.control.settings import DEFAULTS, _merge
+from e2h.control.falls import fell_on_rows
+from e2h.control.observation import ReferenceRows, observation_dim, reference_rows
+from e2h.control.reference import Reference, load_references, stand_reference
+from e2h.control.settings import ControlSettings
 from e2h.control.state import amp_state, amp_state_dim, foot_contacts, root_rotation
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec, tienkung_lite
 
 ENV_ID = "E2H-TienKung-v0"
-OBS_VERSION = "tienkung-track-v1"   # bump when the observation layout changes (releases check it)
-
-
-@dataclass
-class _RefArrays:
-    """One reference's rows as contiguous arrays (T frames): joint angles (T, n) and velocities
-    (T, n), root position (T, 3) m, quaternion (T, 4) wxyz, base up axis (T, 3) in the world,
-    keypoints relative to the root (T, K, 3) m, the static observation rows and headings (rad),
-    and the per-frame observation template."""
-
-    ref: Reference
-    n: int
-    q: np.ndarray
-    qd: np.ndarray
-    root: np.ndarray
-    quat: np.ndarray
-    up: np.ndarray
-    kp_local: np.ndarray
-    kp_flat: np.ndarray     # (T, 3K) kp_local flattened
-    static: np.ndarray
-    yaw: np.ndarray
-    block: np.ndarray       # (T, n + 12) the reference part of an observation row, robot-
-                            # relative columns (root position, heading sin/cos) left zero
-
-
-def stand_reference(robot: RobotModel, dt: float, seconds: float = 4.0) -> Reference:
-    """A still reference at the default stand (used when no clip is given)."""
-    qpos = robot.default_qpos()
-    qpos[2] = robot.model.key_qpos[0, 2] if robot.model.nkey else qpos[2]
-    n = int(round(seconds / dt)) + 1
-    qpos = np.repeat(qpos[None], n, axis=0)
-    qvel = np.zeros((n, robot.model.nv))
-    keypoints, feats = annotate(robot, qpos, qvel)
-    return Reference(name="stand", keyword="stand", dt=dt, qpos=qpos, qvel=qvel,
-                     contacts=np.ones((n, 2), bool), keypoints=keypoints, amp=feats)
-
-
-def is_fall(data: mujoco.MjData, robot: RobotModel, ref_qpos: np.ndarray,
-            cfg: Mapping[str, Any], other_contact: bool | None = None) -> bool:
-    """Fall = the root below ``fall_height_m`` (unless the reference itself is that low: then
-    0.25 m below the reference), the base tilted more than ``max_tilt_deg`` away from the
-    reference's orientation, a non-foot contact with the floor (unless the reference is low too),
-    or the root farther than ``max_root_error_m`` from the reference root."""
-    rot = root_rotation(data, robot)
-    ref_rot = np.empty(9)
-    mujoco.mju_quat2Mat(ref_rot, ref_qpos[3:7])
-    up, ref_up = rot[:, 2], ref_rot.reshape(3, 3)[:, 2]
-    tilt = np.degrees(np.arccos(np.clip(up @ ref_up, -1.0, 1.0)))
-    floor = min(float(cfg["fall_height_m"]), float(ref_qpos[2]) - 0.25)
-    if other_contact is None:
-        _, other_contact = foot_contacts(data, robot)
-    low_reference = ref_qpos[2] < cfg["fall_height_m"]
-    return bool(data.qpos[2] < floor or tilt > cfg["max_tilt_deg"]
-                or (other_contact and not low_reference)
-                or np.linalg.norm(data.qpos[0:3] - ref_qpos[0:3]) > cfg["max_root_error_m"])
-
-
-def observation_dim(n_joints: int, horizon: Sequence[int]) -> int:
-    return 3 + 3 + 3 + 3 + n_joints + n_joints + 2 + n_joints + len(horizon) * (n_joints + 12)
-
-
-def observation_spec(settings: Mapping[str, Any], robot_name: str, n_joints: int) -> dict:
-    """What a policy's input and output mean; a release must match it to be used."""
-    env = _merge(DEFAULTS["env"], settings.get("env") or {})
-    return {"version": OBS_VERSION, "robot": robot_name, "n_joints": n_joints,
-            "ref_horizon": list(env["ref_horizon"]), "velocity_window": env["velocity_window"],
-            "action_mode": env["action_mode"], "action_scale": env["action_scale"],
-            "policy_hz": 1.0 / (env["sim_dt"] * env["decimation"]),
-            "obs_dim": observation_dim(n_joints, env["ref_horizon"])}
 
 
 class TienKungEnv(gym.Env):
@@ -125,25 +57,25 @@ class TienKungEnv(gym.Env):
 
     def __init__(self, clip_paths: Sequence[str | Path] | None = None,
                  references: Sequence[Reference] | None = None,
-                 settings: Mapping[str, Any] | None = None, spec: RobotSpec | None = None,
+                 settings: ControlSettings | None = None, spec: RobotSpec | None = None,
                  render_mode: str | None = None, randomize: bool | None = None,
                  random_start: bool | None = None, clip_weights: Sequence[float] | None = None,
                  render_size: tuple[int, int] = (240, 320)):
-        settings = _merge(DEFAULTS, settings or {})
+        settings = settings if settings is not None else ControlSettings()
         self.settings = settings
-        env = settings["env"]
-        self.cfg = env
-        self.reward_cfg = settings["rewards"]
-        self.rand_cfg = settings["randomization"]
-        self.randomize = bool(self.rand_cfg["enabled"] if randomize is None else randomize)
-        self.random_start = bool(env["random_start"] if random_start is None else random_start)
-        if env["action_mode"] not in ("residual", "absolute"):
-            raise ValueError(f"control.env.action_mode: {env['action_mode']!r} is not "
+        env = settings.env
+        self.env_settings = env
+        self.rewards = settings.rewards
+        self.randomization = settings.randomization
+        self.randomize = bool(self.randomization.enabled if randomize is None else randomize)
+        self.random_start = bool(env.random_start if random_start is None else random_start)
+        if env.action_mode not in ("residual", "absolute"):
+            raise ValueError(f"control.env.action_mode: {env.action_mode!r} is not "
                              "residual or absolute")
-        self.robot = RobotModel.load(spec or tienkung_lite(), float(env["sim_dt"]))
+        self.robot = RobotModel.load(spec or tienkung_lite(), float(env.sim_dt))
         self.model = self.robot.model
         self.data = mujoco.MjData(self.model)
-        self.decimation = int(env["decimation"])
+        self.decimation = int(env.decimation)
         self.dt = self.robot.sim_dt * self.decimation
         if references is not None:
             self.references = list(references)
@@ -157,7 +89,7 @@ class TienKungEnv(gym.Env):
         weights = np.ones(len(self.references)) if clip_weights is None else np.asarray(
             clip_weights, float)
         self.clip_p = weights / weights.sum()
-        self.horizon = tuple(int(h) for h in env["ref_horizon"])
+        self.horizon = tuple(int(h) for h in env.ref_horizon)
         n = self.robot.n_joints
         self.default_pose = np.asarray(self.robot.spec.default_pose)
         self.action_space = gym.spaces.Box(-1.0, 1.0, shape=(n,), dtype=np.float32)
@@ -179,12 +111,11 @@ class TienKungEnv(gym.Env):
         self.ref: Reference = self.references[0]
         self.t = 0
         self.steps = 0
-        self.max_steps = int(round(float(env["max_episode_s"]) / self.dt))
-        self.push_every = (int(round(self.rand_cfg["push_interval_s"] / self.dt))
-                           if self.rand_cfg["push_interval_s"] else 0)
+        self.max_steps = int(round(float(env.max_episode_s) / self.dt))
+        self.push_every = (int(round(self.randomization.push_interval_s / self.dt))
+                           if self.randomization.push_interval_s else 0)
         self._forced_clip: int | None = None
-        self._ref_cache: dict[int, tuple[np.ndarray, np.ndarray]] = {}
-        self._arrays_cache: dict[int, _RefArrays] = {}
+        self._rows_cache: dict[int, ReferenceRows] = {}
         # index views used on every step (slices where the model's addresses are contiguous)
         self._jq = _as_index(self.robot.joint_qpos)
         self._jd = _as_index(self.robot.joint_dof)
@@ -192,10 +123,10 @@ class TienKungEnv(gym.Env):
         self._kp_sites = self.robot.keypoint_sites
         self._n_kp = len(self.robot.keypoint_sites)
         self._root_body = self.robot.root_body
-        self._scales = self.reward_cfg["scales"]
-        R.weighted_sum(dict.fromkeys(R.TERMS, 0.0), self.reward_cfg["weights"])  # unknown names
-        self._weights = [(k, float(self.reward_cfg["weights"].get(k, 0.0))) for k in R.TERMS]
-        self._action_scale = float(env["action_scale"])
+        self._scales = self.rewards.scales
+        R.weighted_sum(dict.fromkeys(R.TERMS, 0.0), self.rewards.weights)  # unknown names
+        self._weights = [(k, float(self.rewards.weights.get(k, 0.0))) for k in R.TERMS]
+        self._action_scale = float(env.action_scale)
         self._horizon = np.asarray(self.horizon, dtype=int)
         # views into MjData (its buffers live as long as it does; mj_resetData keeps them)
         d = self.data
@@ -227,7 +158,7 @@ class TienKungEnv(gym.Env):
         if "frame" in options:
             start = int(options["frame"])
         elif self.random_start:
-            last = max(0, self.ref.n_frames - 1 - int(round(self.cfg["min_remaining_s"]
+            last = max(0, self.ref.n_frames - 1 - int(round(self.env_settings.min_remaining_s
                                                             / self.dt)))
             start = int(rng.integers(0, last + 1))
         else:
@@ -239,7 +170,7 @@ class TienKungEnv(gym.Env):
         mujoco.mj_resetData(self.model, self.data)
         self.data.qpos[:] = self.ref.qpos[start]
         self.data.qvel[:] = self.ref.qvel[start]
-        noise = float(options.get("init_noise", self.cfg["init_noise"]))
+        noise = float(options.get("init_noise", self.env_settings.init_noise))
         if noise > 0:
             self.data.qpos[self.robot.joint_qpos] += rng.normal(0, noise, self.robot.n_joints)
             self.data.qvel[self.robot.joint_dof] += rng.normal(0, noise, self.robot.n_joints)
@@ -252,7 +183,7 @@ class TienKungEnv(gym.Env):
         self.prev_qd = self.data.qvel[self.robot.joint_dof].copy()
         rot = root_rotation(self.data, self.robot)
         lin = rot.T @ self.data.qvel[0:3]
-        self.vel_hist = np.repeat(lin[None], int(self.cfg["velocity_window"]), axis=0)
+        self.vel_hist = np.repeat(lin[None], int(self.env_settings.velocity_window), axis=0)
         self.vel_idx = 0
         self.amp_prev = amp_state(self.data, self.robot)
         self.contacts, _ = foot_contacts(self.data, self.robot)
@@ -264,7 +195,7 @@ class TienKungEnv(gym.Env):
         c = self._arrays(self.ref)
         self._ctrl[:] = self._targets(action)
         if self.randomize and self.push_every and self.steps and self.steps % self.push_every == 0:
-            kick = self.np_random.uniform(-1, 1, 2) * float(self.rand_cfg["push_velocity"])
+            kick = self.np_random.uniform(-1, 1, 2) * float(self.randomization.push_velocity)
             data.qvel[0:2] += kick
         mujoco.mj_step(self.model, data, nstep=self.decimation)
         mujoco.mj_kinematics(self.model, data)
@@ -299,7 +230,7 @@ class TienKungEnv(gym.Env):
         }
         reward = float(sum(w * terms[k] for k, w in self._weights))
         self.contacts, other_contact = foot_contacts(data, self.robot)
-        fell = self._fell(rot, c, t, other_contact)
+        fell = fell_on_rows(self._qpos, rot, c, t, other_contact, self.env_settings)
         truncated = bool(not fell and (t >= c.n - 1 or self.steps >= self.max_steps))
         lin = rot.T @ self._v_lin                  # base-frame root velocity, used three times
         amp_now = self._amp(q, qd, lin)
@@ -315,7 +246,7 @@ class TienKungEnv(gym.Env):
         return self._observation(rot, lin, q, qd), reward, fell, truncated, info
 
     def _amp(self, q: np.ndarray, qd: np.ndarray, lin: np.ndarray) -> np.ndarray:
-        """:func:`e2h.control.robot.amp_state` from the quantities the step has already."""
+        """:func:`e2h.control.state.amp_state` from the quantities the step has already."""
         n, e, rot = self.robot.n_joints, self._amp_ee_end, self._rot
         out = np.empty(self.amp_dim, dtype=np.float32)
         out[0:n] = q
@@ -326,18 +257,6 @@ class TienKungEnv(gym.Env):
         out[e + 6] = self._root_xpos[2]
         out[e + 7:e + 10] = -rot[2]           # R^T (0, 0, -1)
         return out
-
-    def _fell(self, rot: np.ndarray, c: _RefArrays, t: int, other_contact: bool) -> bool:
-        """:func:`is_fall` on the cached reference rows (the same tests, same thresholds)."""
-        qpos, cfg = self.data.qpos, self.cfg
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(rot[:, 2] @ c.up[t])))))
-        ref_z = float(c.root[t, 2])
-        floor = min(float(cfg["fall_height_m"]), ref_z - 0.25)
-        low_reference = ref_z < cfg["fall_height_m"]
-        d = qpos[0:3] - c.root[t]
-        return bool(qpos[2] < floor or tilt > cfg["max_tilt_deg"]
-                    or (other_contact and not low_reference)
-                    or math.sqrt(float(d @ d)) > cfg["max_root_error_m"])
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -358,7 +277,7 @@ class TienKungEnv(gym.Env):
     # --- helpers ------------------------------------------------------------------------------
     def _targets(self, action: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.ctrl_low, self.robot.ctrl_high
-        if self.cfg["action_mode"] == "residual":
+        if self.env_settings.action_mode == "residual":
             c = self._arrays(self.ref)
             nxt = min(self.t + 1, c.n - 1)
             target = c.q[nxt] + self._action_scale * action
@@ -400,69 +319,29 @@ class TienKungEnv(gym.Env):
         block[:, n + 6] = np.sin(dyaw)
         block[:, n + 7] = np.cos(dyaw)
         out = obs.astype(np.float32)
-        if self.randomize and self.rand_cfg["obs_noise"]:
-            out += self.np_random.normal(0, float(self.rand_cfg["obs_noise"]),
+        if self.randomize and self.randomization.obs_noise:
+            out += self.np_random.normal(0, float(self.randomization.obs_noise),
                                          out.shape).astype(np.float32)
         return out
 
-    def _arrays(self, ref: Reference) -> _RefArrays:
+    def _arrays(self, ref: Reference) -> ReferenceRows:
         """The per-frame reference rows the step reads (cached per reference)."""
-        cached = self._arrays_cache.get(id(ref))
+        cached = self._rows_cache.get(id(ref))
         if cached is not None and cached.ref is ref:
             return cached
-        static, yaw = self._ref_static(ref)
-        rot = np.empty((ref.n_frames, 9))
-        for k in range(ref.n_frames):
-            mujoco.mju_quat2Mat(rot[k], ref.qpos[k, 3:7])
-        root = np.ascontiguousarray(ref.qpos[:, 0:3])
-        n = self.robot.n_joints
-        block = np.zeros((ref.n_frames, n + 12))
-        block[:, :n] = static[:, :n]
-        block[:, n + 3:n + 6] = static[:, n:n + 3]
-        block[:, n + 8:] = static[:, n + 3:]
-        cached = _RefArrays(
-            ref=ref, n=ref.n_frames, q=np.ascontiguousarray(ref.qpos[:, self.robot.joint_qpos]),
-            qd=np.ascontiguousarray(ref.qvel[:, self.robot.joint_dof]), root=root,
-            quat=np.ascontiguousarray(ref.qpos[:, 3:7]),
-            up=np.ascontiguousarray(rot.reshape(-1, 3, 3)[:, :, 2]),
-            kp_local=np.ascontiguousarray(ref.keypoints - root[:, None, :]),
-            kp_flat=np.ascontiguousarray(ref.keypoints - root[:, None, :]).reshape(
-                ref.n_frames, -1),
-            static=static, yaw=yaw, block=block)
-        self._arrays_cache[id(ref)] = cached
+        cached = reference_rows(ref, self.robot, self.default_pose)
+        self._rows_cache[id(ref)] = cached
         return cached
 
-    def _ref_static(self, ref: Reference) -> tuple[np.ndarray, np.ndarray]:
-        """Per-frame observation parts that depend on the reference alone (cached): joints minus
-        the default pose, gravity in its base frame, root velocity in its heading frame, root
-        height; and its heading angle."""
-        cached = self._ref_cache.get(id(ref))
-        if cached is not None:
-            return cached
-        rot = np.empty((ref.n_frames, 9))
-        for k in range(ref.n_frames):
-            mujoco.mju_quat2Mat(rot[k], ref.qpos[k, 3:7])
-        rot = rot.reshape(-1, 3, 3)
-        yaw = np.arctan2(rot[:, 1, 0], rot[:, 0, 0])
-        c, s = np.cos(yaw), np.sin(yaw)
-        vel = ref.qvel[:, 0:3]
-        heading_vel = np.stack([c * vel[:, 0] + s * vel[:, 1], -s * vel[:, 0] + c * vel[:, 1],
-                                vel[:, 2]], axis=1)
-        gravity = -rot[:, 2, :]          # R^T (0, 0, -1) = minus the third row of R
-        static = np.concatenate([ref.qpos[:, self.robot.joint_qpos] - self.default_pose, gravity,
-                                 heading_vel, ref.qpos[:, 2:3]], axis=1)
-        self._ref_cache[id(ref)] = (static, yaw)
-        return static, yaw
-
     def _randomize_model(self, rng: np.random.Generator) -> None:
-        cfg, nom, m = self.rand_cfg, self._nominal, self.model
-        m.geom_friction[:, 0] = nom["friction"] * rng.uniform(*cfg["friction"])
-        scale = rng.uniform(*cfg["mass_scale"], size=m.nbody)
+        cfg, nom, m = self.randomization, self._nominal, self.model
+        m.geom_friction[:, 0] = nom["friction"] * rng.uniform(*cfg.friction)
+        scale = rng.uniform(*cfg.mass_scale, size=m.nbody)
         m.body_mass[:] = nom["mass"] * scale
         m.body_inertia[:] = nom["inertia"] * scale[:, None]
-        m.actuator_forcerange[:] = nom["forcerange"] * rng.uniform(*cfg["motor_strength"],
+        m.actuator_forcerange[:] = nom["forcerange"] * rng.uniform(*cfg.motor_strength,
                                                                    size=(m.nu, 1))
-        kp = rng.uniform(*cfg["kp_scale"], size=m.nu)
+        kp = rng.uniform(*cfg.kp_scale, size=m.nu)
         m.actuator_gainprm[:, 0] = nom["gainprm"] * kp
         m.actuator_biasprm[:, 1] = nom["biasprm"] * kp
         self.effort = np.abs(m.actuator_forcerange[self.robot.actuator_ids]).max(axis=1)

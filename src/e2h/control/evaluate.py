@@ -17,19 +17,34 @@ trajectory (from the first frame to the end or the fall, resampled to the judge'
 clip's keyword (``judged``; an episode shorter than the judge's minimum counts as not judged as
 it), the judge's probability of that keyword (``judge_prob``), and the same verdict on the
 reference clip itself (``ref_judged``: the ceiling the judge allows). Rows are aggregated per
-keyword.
+keyword. :func:`evaluate_policy` is the ``e2h control evaluate`` action: load, evaluate, write
+``eval.json`` and ``eval.tsv``.
 """
 
 from __future__ import annotations
 
+import dataclasses
+import logging
+import time
 from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
 import numpy as np
+import torch
 
 from e2h.control.env import TienKungEnv
-from e2h.control.reference import Reference
-from e2h.control.settings import _merge
+from e2h.control.policy import load_policy
+from e2h.control.reference import Reference, load_references
+from e2h.control.settings import ControlSettings, derive_seed
+from e2h.control.tables import write_tsv
+from e2h.io_utils import write_json
+from e2h.motion.generate import load_torch
+from e2h.motion.judge import FPS, MIN_FRAMES, Judge
+from e2h.robot.model import RobotModel
+from e2h.robot.spec import RobotSpec
+
+log = logging.getLogger(__name__)
 
 METRICS = ("fall", "survival_s", "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm",
            "action_rate", "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
@@ -40,8 +55,6 @@ def judge_verdict(judge, keypoints: np.ndarray, keypoint_names: Sequence[str], d
     """(1.0 if the judge's top keyword is ``keyword`` else 0.0, its probability of ``keyword``)
     for world keypoints (T, K, 3) m sampled every ``dt`` s, in ``keypoint_names`` order; an
     episode too short for the judge gives (0.0, 0.0), a keyword the judge does not know NaNs."""
-    from e2h.motion.judge import FPS, MIN_FRAMES
-
     if keyword not in judge.keywords:
         return float("nan"), float("nan")
     index = {n: k for k, n in enumerate(keypoint_names)}
@@ -81,6 +94,8 @@ def dtw_distance(a: np.ndarray, b: np.ndarray) -> float:
 
 def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: int,
                 disc=None, judge=None) -> dict[str, Any]:
+    """One episode of clip ``clip`` from its first frame (no init noise): the metrics of the
+    module docstring (errors in rad and cm, times in s)."""
     obs, _ = env.reset(seed=seed, options={"clip": clip, "frame": 0, "init_noise": 0.0})
     ref: Reference = env.ref
     joint_err, kp_err, kp_local, actions, peak, amp = [], [], [], [], 0.0, []
@@ -111,8 +126,6 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
     acts = np.asarray(actions)
     disc_score = float("nan")
     if disc is not None:
-        import torch
-
         with torch.no_grad():
             disc_score = float(disc(torch.as_tensor(np.asarray(amp), dtype=torch.float32)).mean())
     judged = judge_prob = ref_judged = float("nan")
@@ -135,13 +148,14 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
     }
 
 
-def evaluate(references: Sequence[Reference], settings: Mapping[str, Any], spec, *,
+def evaluate(references: Sequence[Reference], settings: ControlSettings, spec: RobotSpec, *,
              policy=None, disc=None, episodes: int = 2, seed: int = 0,
              randomize: bool = True, judge=None) -> list[dict[str, Any]]:
     """Rows (one per controller × clip × episode) for the open-loop baseline and the policy;
     ``judge``: an :class:`e2h.motion.judge.Judge` for the keyword verdicts (None → NaN)."""
     rows = []
-    baseline_settings = _merge(settings, {"env": {"action_mode": "residual"}})
+    baseline_settings = dataclasses.replace(
+        settings, env=dataclasses.replace(settings.env, action_mode="residual"))
     baseline = TienKungEnv(references=references, settings=baseline_settings, spec=spec,
                            randomize=randomize, random_start=False)
     zeros = np.zeros(baseline.action_space.shape, np.float32)
@@ -184,3 +198,43 @@ def per_keyword(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
 TABLE_COLUMNS = ("controller", "keyword", "episodes", "fall_rate", "survival_s",
                  "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm", "action_rate",
                  "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
+
+METRIC_KEYS = ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s", "judged")
+
+
+def evaluate_policy(name: str, clips: Sequence[Path], settings: ControlSettings,
+                    spec: RobotSpec, seed: int, *, policy_dir: Path | None, release: bool,
+                    seen: bool, judge_path: Path | None, out_json: Path, out_table: Path
+                    ) -> tuple[dict[str, float], list[str]]:
+    """Evaluate the open-loop baseline and (when ``policy_dir`` is given) the policy on
+    ``clips``; write ``eval.json`` (table, every episode) and ``eval.tsv`` (per keyword).
+
+    ``seed``: the config's root seed; ``release``: the folder is a release (its manifest is
+    checked); ``seen``: the clips were trained on (the table says so). Returns the metrics per
+    controller and keyword (``{controller}.{keyword}.{metric}``) and the evaluated clip names.
+    """
+    torch.set_num_threads(1)
+    sim = RobotModel.load(spec, float(settings.env.sim_dt))
+    model, disc, info = (load_policy(policy_dir, spec, settings.env, release)
+                         if policy_dir else (None, None, {}))
+    dt = sim.sim_dt * int(settings.env.decimation)
+    refs = load_references(clips, sim, dt)
+    start = time.perf_counter()
+    judge = Judge.from_state(load_torch(judge_path)) if judge_path is not None else None
+    rows = evaluate(refs, settings, spec, policy=model, disc=disc,
+                    episodes=int(settings.eval.episodes), seed=derive_seed(seed, 13),
+                    randomize=bool(settings.eval.randomize), judge=judge)
+    table = per_keyword(rows)
+    for row in table:
+        row["clips"] = "seen" if seen else "held-out"
+    payload = {"policy": name, "release": release, "clips_seen_in_training": seen,
+               "randomized": bool(settings.eval.randomize),
+               "timesteps": info.get("timesteps"), "table": table, "episodes": rows,
+               "seconds": time.perf_counter() - start}
+    write_json(out_json, payload)
+    write_tsv(out_table, (*TABLE_COLUMNS, "clips"), table)
+    for row in table:
+        log.info("%s", {k: (round(v, 3) if isinstance(v, float) else v) for k, v in row.items()})
+    metrics = {f"{row['controller']}.{row['keyword']}.{key}": row[key]
+               for row in table for key in METRIC_KEYS}
+    return metrics, [r.name for r in refs]

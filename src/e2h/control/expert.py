@@ -2,7 +2,7 @@
 
 The references are normally the dynamically feasible trajectories of
 :mod:`e2h.control.feasibility` (robot clips at the control rate, ``source: feasible``); the
-features are :func:`e2h.control.robot.amp_state`, the same function the env applies to the
+features are :func:`e2h.control.state.amp_state`, the same function the env applies to the
 policy's states, so expert and policy pairs are comparable feature by feature.
 """
 

@@ -11,12 +11,14 @@ produced by the robot, and is kept as the discriminator's expert data (or the pl
 replay, when that lasts longer: corrections learned under assist do not always transfer). A clip
 *survives* when the unassisted pass reaches the end without a fall; otherwise the executed
 trajectory is kept up to ``fall_margin_s`` before the fall (the lead-up to a fall is not expert
-behaviour), and dropped if shorter than 0.5 s.
+behaviour), and dropped if shorter than 0.5 s. :func:`feasible_references` is the ``e2h control
+feasible-references`` action (every clip, the per-clip table).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import logging
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -24,14 +26,23 @@ from typing import Any
 import mujoco
 import numpy as np
 
-from e2h.control.env import is_fall
-from e2h.control.reference import Reference, annotate
-from e2h.control.settings import DEFAULTS, _merge
+from e2h.control.falls import is_fall
+from e2h.control.reference import Reference, annotate, load_reference
+from e2h.control.settings import ControlSettings, EnvSettings, FeasibilitySettings
 from e2h.control.state import foot_contacts, root_rotation
+from e2h.control.tables import write_tsv
+from e2h.io_utils import write_json
 from e2h.robot.clip import RobotClip
 from e2h.robot.model import RobotModel
+from e2h.robot.spec import RobotSpec
+
+log = logging.getLogger(__name__)
 
 MIN_KEEP_S = 0.5
+FEASIBLE_COLUMNS = ("clip", "keyword", "n_frames", "survived", "survival_s",
+                    "open_loop_survived", "open_loop_survival_s", "kept_frames", "kept_fraction",
+                    "joint_rmse_rad", "kp_err_cm", "kp_err_local_cm", "root_drift_max_cm",
+                    "assist_force_first_pass_n")
 
 
 @dataclass
@@ -45,10 +56,11 @@ class FeasibleResult:
 
 
 def execute(robot: RobotModel, ref: Reference, targets: np.ndarray, alpha: float,
-            cfg: Mapping[str, Any], env_cfg: Mapping[str, Any], decimation: int
+            cfg: FeasibilitySettings, env_cfg: EnvSettings, decimation: int
             ) -> tuple[np.ndarray, np.ndarray, np.ndarray, int | None, float]:
-    """Run one pass; returns executed qpos, qvel, contacts, the fall frame (or None) and the
-    mean assist force (N)."""
+    """Run one pass with joint ``targets`` (T, n) rad and the root assist scaled by ``alpha``;
+    returns executed qpos, qvel, contacts, the fall frame (or None) and the mean assist force
+    (N)."""
     model = robot.model
     data = mujoco.MjData(model)
     data.qpos[:] = ref.qpos[0]
@@ -63,11 +75,11 @@ def execute(robot: RobotModel, ref: Reference, targets: np.ndarray, alpha: float
         for _ in range(decimation):
             if alpha > 0:
                 rot = root_rotation(data, robot)
-                force = alpha * (cfg["root_kp"] * (ref.qpos[t, 0:3] - data.qpos[0:3])
-                                 + cfg["root_kd"] * (ref.qvel[t, 0:3] - data.qvel[0:3]))
+                force = alpha * (cfg.root_kp * (ref.qpos[t, 0:3] - data.qpos[0:3])
+                                 + cfg.root_kd * (ref.qvel[t, 0:3] - data.qvel[0:3]))
                 mujoco.mju_subQuat(err, ref.qpos[t, 3:7], data.qpos[3:7])   # in the body frame
-                torque = alpha * rot @ (cfg["rot_kp"] * err
-                                        + cfg["rot_kd"] * (ref.qvel[t, 3:6] - data.qvel[3:6]))
+                torque = alpha * rot @ (cfg.rot_kp * err
+                                        + cfg.rot_kd * (ref.qvel[t, 3:6] - data.qvel[3:6]))
                 data.xfrc_applied[robot.root_body, 0:3] = force
                 data.xfrc_applied[robot.root_body, 3:6] = torque
                 forces.append(float(np.linalg.norm(force)))
@@ -85,11 +97,12 @@ def _mean(values: list[float]) -> float:
     return float(np.mean(values)) if values else 0.0
 
 
-def make_feasible(robot: RobotModel, ref: Reference, settings: Mapping[str, Any],
-                  decimation: int) -> FeasibleResult:
-    settings = _merge(DEFAULTS, settings)
-    cfg, env_cfg = settings["feasibility"], settings["env"]
-    passes = max(1, int(cfg["passes"]))
+def make_feasible(robot: RobotModel, ref: Reference, cfg: FeasibilitySettings,
+                  env_cfg: EnvSettings) -> FeasibleResult:
+    """The feasible version of ``ref``: the passes of the module docstring, with the env's fall
+    test and ``env_cfg.decimation`` physics steps per reference frame."""
+    decimation = int(env_cfg.decimation)
+    passes = max(1, int(cfg.passes))
     ref_q = ref.qpos[:, robot.joint_qpos]
     targets = ref_q.copy()
     pass_log = []
@@ -101,7 +114,7 @@ def make_feasible(robot: RobotModel, ref: Reference, settings: Mapping[str, Any]
         pass_log.append({"alpha": alpha, "fall_frame": fall, "survival_s": (n - 1) * ref.dt,
                          "assist_force_n": assist})
         if k < passes - 1:
-            targets[:n] += float(cfg["ilc_gain"]) * (ref_q[:n] - qs[:, robot.joint_qpos])
+            targets[:n] += float(cfg.ilc_gain) * (ref_q[:n] - qs[:, robot.joint_qpos])
     # ILC corrections learned under assist do not always transfer to the unassisted robot: keep
     # whichever unassisted execution (plain replay or the last, corrected pass) lasts longer.
     used = "ilc"
@@ -111,7 +124,7 @@ def make_feasible(robot: RobotModel, ref: Reference, settings: Mapping[str, Any]
         used = "open_loop"
     survived = fall is None
     survival_s = (len(qs) - 1) * ref.dt
-    keep = len(qs) if survived else max(0, fall - int(round(cfg["fall_margin_s"] / ref.dt)))
+    keep = len(qs) if survived else max(0, fall - int(round(cfg.fall_margin_s / ref.dt)))
     if keep * ref.dt < MIN_KEEP_S:
         keep = 0
     qs, vs, cs = qs[:keep], vs[:keep], cs[:keep]
@@ -158,6 +171,8 @@ def save_feasible(result: FeasibleResult, path: Path | str, robot_name: str) -> 
 
 
 def summarize(rows: list[Mapping[str, Any]]) -> dict[str, float]:
+    """Shares of clips that survived (with the ILC passes, and open loop), mean kept fraction,
+    mean joint RMSE (rad) and keypoint error (cm) of the kept trajectories."""
     if not rows:
         return {}
     kept = [r for r in rows if r["kept_frames"] > 0]
@@ -169,3 +184,26 @@ def summarize(rows: list[Mapping[str, Any]]) -> dict[str, float]:
         "joint_rmse_rad": float(np.mean([r["joint_rmse_rad"] for r in kept])) if kept else np.nan,
         "kp_err_cm": float(np.mean([r["kp_err_cm"] for r in kept])) if kept else np.nan,
     }
+
+
+def feasible_references(clips: Sequence[Path], spec: RobotSpec, settings: ControlSettings,
+                        out_dir: Path, summary_tsv: Path) -> dict[str, float]:
+    """Make every clip feasible: ``out_dir/{clip}.npz`` (robot clips at the control rate),
+    the per-clip table ``summary_tsv`` and beside it ``.json`` (summary + rows); returns the
+    summary (:func:`summarize`)."""
+    sim = RobotModel.load(spec, float(settings.env.sim_dt))
+    dt = sim.sim_dt * int(settings.env.decimation)
+    rows = []
+    for path in clips:
+        ref = load_reference(path, sim, dt)
+        result = make_feasible(sim, ref, settings.feasibility, settings.env)
+        save_feasible(result, out_dir / f"{Path(path).stem}.npz", spec.name)
+        log.info("%s: survived=%s (%.2f s of %.2f), open loop %.2f s, joint rmse %.3f rad",
+                 ref.name, result.survived, result.metrics["survival_s"], ref.duration,
+                 result.metrics["open_loop_survival_s"], result.metrics["joint_rmse_rad"])
+        rows.append(result.metrics)
+    write_tsv(summary_tsv, FEASIBLE_COLUMNS, rows)
+    summary = summarize(rows)
+    write_json(summary_tsv.with_suffix(".json"), {"summary": summary, "clips": rows})
+    log.info("feasibility: %s", summary)
+    return summary

@@ -18,30 +18,42 @@ accelerations by finite differences on the configuration manifold, ``pin.differe
 
 Together these say which references the feasibility step must change and why (torque saturation,
 ZMP outside the feet, pulling or sliding contacts, unsupported root wrench in flight).
+:func:`check_references` is the ``e2h control check-references`` action (every clip, the table).
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping
+import logging
+import time
+from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
 import mujoco
 import numpy as np
+import pinocchio as pin
+from scipy.spatial import ConvexHull
 
 from e2h.control.reference import read_robot_clip
+from e2h.control.settings import PhysicsCheckSettings
+from e2h.control.tables import write_tsv
+from e2h.io_utils import write_json
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec
 
+log = logging.getLogger(__name__)
+
 GRAVITY = 9.81
+PHYSICS_COLUMNS = ("clip", "keyword", "n_frames", "peak_torque_ratio", "worst_joint",
+                   "torque_over_limit_frac", "root_residual_mean_n", "root_residual_max_n",
+                   "root_residual_over_weight", "flight_frac", "pulling_contact_frac",
+                   "slipping_contact_frac", "zmp_outside_frac", "zmp_outside_max_cm", "diagnosis")
 
 
 class PinocchioRobot:
     """Pinocchio model of the MJCF plus the MuJoCo ↔ pinocchio index maps."""
 
     def __init__(self, spec: RobotSpec, sim: RobotModel):
-        import pinocchio as pin
-
         self.pin = pin
         self.model = pin.buildModelFromMJCF(str(spec.mjcf))
         self.data = self.model.createData()
@@ -80,7 +92,6 @@ class PinocchioRobot:
 def finite_differences(pr: PinocchioRobot, qs: np.ndarray, dt: float
                        ) -> tuple[np.ndarray, np.ndarray]:
     """Velocities and accelerations (pinocchio's local convention) along configurations."""
-    pin = pr.pin
     T = len(qs)
     v = np.zeros((T, pr.model.nv))
     for t in range(T - 1):
@@ -93,18 +104,17 @@ def finite_differences(pr: PinocchioRobot, qs: np.ndarray, dt: float
     return vc, a
 
 
-def check_clip(path: Path | str, pr: PinocchioRobot, settings: Mapping[str, Any]
+def check_clip(path: Path | str, pr: PinocchioRobot, settings: PhysicsCheckSettings
                ) -> dict[str, Any]:
-    """Per-clip physics report (see the module docstring)."""
-    from scipy.spatial import ConvexHull
-
-    pin, model, data = pr.pin, pr.model, pr.data
+    """Per-clip physics report (see the module docstring): torque ratios, root residual (N),
+    contact and ZMP shares, the worst joint."""
+    model, data = pr.model, pr.data
     clip = read_robot_clip(path, pr.sim)
     dt = 1.0 / clip.fps
     contacts = clip.contacts
     qs = np.array([pr.configuration(q) for q in clip.qpos])
     vs, accs = finite_differences(pr, qs, dt)
-    mu = float(settings.get("friction", 1.0))
+    mu = float(settings.friction)
     T = len(qs)
     ratio = np.zeros((T, len(pr.joint_ids)))
     residual = np.zeros(T)
@@ -213,3 +223,28 @@ def diagnosis(row: Mapping[str, Any]) -> str:
     if row["slipping_contact_frac"] > 0.05:
         reasons.append(f"outside the friction cone in {100 * row['slipping_contact_frac']:.0f}%")
     return "; ".join(reasons) or "ok"
+
+
+def check_references(clips: Sequence[Path], spec: RobotSpec, settings: PhysicsCheckSettings,
+                     sim_dt: float, out_tsv: Path, out_json: Path) -> dict[str, float]:
+    """:func:`check_clip` of every clip with its :func:`diagnosis`: the table ``out_tsv``, the
+    rows with the robot's mass in ``out_json``; returns the run's metrics (clips, seconds, clips
+    over the torque limit, worst ratios)."""
+    sim = RobotModel.load(spec, float(sim_dt))
+    pr = PinocchioRobot(spec, sim)
+    rows = []
+    start = time.perf_counter()
+    for path in clips:
+        row = check_clip(path, pr, settings)
+        row["diagnosis"] = diagnosis(row)
+        log.info("%s: %s", row["clip"], row["diagnosis"])
+        rows.append(row)
+    wall = time.perf_counter() - start
+    write_tsv(out_tsv, PHYSICS_COLUMNS, rows)
+    write_json(out_json, {"robot": spec.name, "mass_kg": pr.mass, "clips": rows})
+    return {"n_clips": float(len(rows)), "seconds": wall,
+            "clips_over_torque_limit": float(sum(r["peak_torque_ratio"] > 1 for r in rows)),
+            "peak_torque_ratio_max": float(max(r["peak_torque_ratio"] for r in rows)),
+            "zmp_outside_frac_mean": float(np.nanmean([r["zmp_outside_frac"] for r in rows])),
+            "root_residual_over_weight_max": float(max(r["root_residual_over_weight"]
+                                                       for r in rows))}

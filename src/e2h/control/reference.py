@@ -4,6 +4,7 @@ A robot clip (``results/motion/robot/{clip}.npz``, :mod:`e2h.robot.clip`) is res
 from its ``fps`` to the control step ``dt`` (linear interpolation of positions and velocities,
 normalised linear interpolation of the root quaternion). Forward kinematics then gives the world
 positions of the keypoint sites and the AMP state features of every frame.
+:func:`stand_reference` is the still default stand, the env's reference when no clip is given.
 """
 
 from __future__ import annotations
@@ -81,6 +82,8 @@ def annotate(robot: RobotModel, qpos: np.ndarray, qvel: np.ndarray
 
 
 def load_reference(path: Path | str, robot: RobotModel, dt: float) -> Reference:
+    """The robot clip at ``path`` as a reference at time step ``dt`` s (resampled when its fps
+    differs), with keypoints and AMP features; errors name the file and field."""
     clip = read_robot_clip(path, robot)
     if abs(clip.fps * dt - 1.0) < 1e-9:
         qpos, qvel, contacts = clip.qpos, clip.qvel, clip.contacts
@@ -96,6 +99,20 @@ def load_reference(path: Path | str, robot: RobotModel, dt: float) -> Reference:
 
 
 def load_references(paths: Sequence[Path | str], robot: RobotModel, dt: float) -> list[Reference]:
+    """:func:`load_reference` of every path (at least one)."""
     if not paths:
         raise ValueError("no reference clips given")
     return [load_reference(p, robot, dt) for p in paths]
+
+
+def stand_reference(robot: RobotModel, dt: float, seconds: float = 4.0) -> Reference:
+    """A still reference at the default stand (used when no clip is given), ``seconds`` long at
+    time step ``dt`` s."""
+    qpos = robot.default_qpos()
+    qpos[2] = robot.model.key_qpos[0, 2] if robot.model.nkey else qpos[2]
+    n = int(round(seconds / dt)) + 1
+    qpos = np.repeat(qpos[None], n, axis=0)
+    qvel = np.zeros((n, robot.model.nv))
+    keypoints, feats = annotate(robot, qpos, qvel)
+    return Reference(name="stand", keyword="stand", dt=dt, qpos=qpos, qvel=qvel,
+                     contacts=np.ones((n, 2), bool), keypoints=keypoints, amp=feats)

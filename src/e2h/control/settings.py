@@ -1,74 +1,179 @@
-"""The ``control`` config section merged over the defaults here (the schema holds the same
-defaults and the descriptions; this copy lets library code and tests run on partial configs)."""
+"""The ``control`` config section as typed settings (the schema holds the descriptions and the
+same defaults; ``tests/test_settings.py`` keeps the two equal).
+
+Commands build :class:`ControlSettings` once with ``e2h.settings.from_config``; library code takes
+the dataclass (or one of its parts). Seeds derive from the config's root seed with
+:func:`derive_seed`.
+"""
 
 from __future__ import annotations
 
-import copy
 from collections.abc import Mapping
-from typing import Any
+from dataclasses import dataclass, field
 
-DEFAULTS: dict[str, Any] = {
-    "policy": "release",
-    "release_dir": None,
-    "keywords": None,
-    "per_keyword": False,
-    "train_variations": [0],
-    "eval_variations": [1],
-    "env": {
-        "sim_dt": 0.005, "decimation": 4, "action_mode": "residual", "action_scale": 0.25,
-        "ref_horizon": [1, 2, 5], "velocity_window": 10, "fall_height_m": 0.55,
-        "max_tilt_deg": 60.0, "max_root_error_m": 0.6, "max_episode_s": 10.0,
-        "init_noise": 0.02, "min_remaining_s": 0.5, "random_start": True,
-    },
-    "rewards": {
-        "weights": {"joint_pos": 0.30, "joint_vel": 0.05, "keypoints": 0.20, "root": 0.15,
-                    "action_rate": 0.05, "joint_vel_reg": 0.02, "joint_acc": 0.02,
-                    "torque": 0.02},
-        "scales": {"joint_pos": 2.0, "joint_vel": 0.02, "keypoints": 10.0, "root": 10.0,
-                   "action_rate": 0.5, "joint_vel_reg": 0.005, "joint_acc": 1.0e-5,
-                   "torque": 0.5},
-    },
-    "amp": {
-        "enabled": True, "style_weight": 0.3, "hidden": [256, 256], "learning_rate": 1.0e-4,
-        "grad_penalty": 5.0, "replay_size": 100000, "batch_size": 512, "epochs": 2,
-        "weight_decay": 1.0e-4,
-    },
-    "ppo": {
-        "total_timesteps": 20000, "n_envs": 2, "n_steps": 512, "batch_size": 256, "n_epochs": 5,
-        "learning_rate": 3.0e-4, "gamma": 0.95, "gae_lambda": 0.95, "clip_range": 0.2,
-        "ent_coef": 0.0, "net_arch": [256, 256], "log_std_init": -1.5, "vec_env": "dummy",
-        "normalize_obs": True, "checkpoint_every": 0, "max_wall_s": None, "resume": False,
-    },
-    "randomization": {
-        "enabled": False, "friction": [0.7, 1.3], "mass_scale": [0.9, 1.1],
-        "motor_strength": [0.9, 1.1], "kp_scale": [0.9, 1.1], "obs_noise": 0.01,
-        "push_interval_s": 4.0, "push_velocity": 0.3,
-    },
-    "feasibility": {"passes": 4, "root_kp": 2000.0, "root_kd": 200.0, "rot_kp": 400.0,
-                    "rot_kd": 40.0, "ilc_gain": 0.5, "fall_margin_s": 0.3},
-    "physics_check": {"friction": 1.0},
-    "eval": {"episodes": 2, "randomize": True},
-    "render": {"width": 320, "height": 240, "fps": 25, "max_seconds": 4.0},
-}
+import numpy as np
+
+from e2h.settings import section
+
+DEFAULT_REWARD_WEIGHTS: dict[str, float] = {
+    "joint_pos": 0.30, "joint_vel": 0.05, "keypoints": 0.20, "root": 0.15, "action_rate": 0.05,
+    "joint_vel_reg": 0.02, "joint_acc": 0.02, "torque": 0.02}
+DEFAULT_REWARD_SCALES: dict[str, float] = {
+    "joint_pos": 2.0, "joint_vel": 0.02, "keypoints": 10.0, "root": 10.0, "action_rate": 0.5,
+    "joint_vel_reg": 0.005, "joint_acc": 1.0e-5, "torque": 0.5}
 
 
-def _merge(base: dict[str, Any], over: Mapping[str, Any]) -> dict[str, Any]:
-    out = copy.deepcopy(base)
-    for key, value in (over or {}).items():
-        if isinstance(value, Mapping) and isinstance(out.get(key), dict):
-            out[key] = _merge(out[key], value)
-        else:
-            out[key] = copy.deepcopy(value)
-    return out
+@dataclass(frozen=True, kw_only=True)
+class EnvSettings:
+    """``control.env``: time step (s), action mapping, observation horizon, fall thresholds."""
+
+    sim_dt: float = 0.005
+    decimation: int = 4
+    action_mode: str = "residual"
+    action_scale: float = 0.25
+    ref_horizon: tuple[int, ...] = (1, 2, 5)
+    velocity_window: int = 10
+    fall_height_m: float = 0.55
+    max_tilt_deg: float = 60.0
+    max_root_error_m: float = 0.6
+    max_episode_s: float = 10.0
+    init_noise: float = 0.02
+    min_remaining_s: float = 0.5
+    random_start: bool = True
+
+    @property
+    def policy_dt(self) -> float:
+        """Seconds per policy step (``sim_dt · decimation``)."""
+        return self.sim_dt * int(self.decimation)
 
 
-def control_settings(config: Mapping[str, Any]) -> dict[str, Any]:
-    """``config["control"]`` merged over :data:`DEFAULTS`."""
-    return _merge(DEFAULTS, config.get("control") or {})
+@dataclass(frozen=True, kw_only=True)
+class RewardSettings:
+    """``control.rewards``: weight and scale ``k`` of each term (:mod:`e2h.control.rewards`).
+
+    A mapping that names only some terms keeps the default of the others (term by term, as the
+    control stage always read them)."""
+
+    weights: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_REWARD_WEIGHTS))
+    scales: Mapping[str, float] = field(default_factory=lambda: dict(DEFAULT_REWARD_SCALES))
+
+    def __post_init__(self) -> None:
+        object.__setattr__(self, "weights", DEFAULT_REWARD_WEIGHTS | dict(self.weights))
+        object.__setattr__(self, "scales", DEFAULT_REWARD_SCALES | dict(self.scales))
 
 
-def seed_of(config: Mapping[str, Any], *salt: int) -> int:
-    """A seed derived from ``config["seed"]`` and integer salts (stable across runs)."""
-    import numpy as np
+@dataclass(frozen=True, kw_only=True)
+class AmpSettings:
+    """``control.amp``: the discriminator and its style reward (:mod:`e2h.control.amp`)."""
 
-    return int(np.random.SeedSequence([int(config.get("seed", 0)), *salt]).generate_state(1)[0])
+    enabled: bool = True
+    style_weight: float = 0.3
+    hidden: tuple[int, ...] = (256, 256)
+    learning_rate: float = 1.0e-4
+    grad_penalty: float = 5.0
+    replay_size: int = 100000
+    batch_size: int = 512
+    epochs: int = 2
+    weight_decay: float = 1.0e-4
+
+
+@dataclass(frozen=True, kw_only=True)
+class PpoSettings:
+    """``control.ppo``: SB3 PPO, the training budget (env steps, wall s) and checkpoints."""
+
+    total_timesteps: int = 20000
+    n_envs: int = 2
+    n_steps: int = 512
+    batch_size: int = 256
+    n_epochs: int = 5
+    learning_rate: float = 3.0e-4
+    gamma: float = 0.95
+    gae_lambda: float = 0.95
+    clip_range: float = 0.2
+    ent_coef: float = 0.0
+    net_arch: tuple[int, ...] = (256, 256)
+    log_std_init: float = -1.5
+    vec_env: str = "dummy"
+    normalize_obs: bool = True
+    checkpoint_every: int = 0
+    max_wall_s: float | None = None
+    resume: bool = False
+
+
+@dataclass(frozen=True, kw_only=True)
+class RandomizationSettings:
+    """``control.randomization``: scale ranges (low, high), observation noise, pushes."""
+
+    enabled: bool = False
+    friction: tuple[float, float] = (0.7, 1.3)
+    mass_scale: tuple[float, float] = (0.9, 1.1)
+    motor_strength: tuple[float, float] = (0.9, 1.1)
+    kp_scale: tuple[float, float] = (0.9, 1.1)
+    obs_noise: float = 0.01
+    push_interval_s: float = 4.0
+    push_velocity: float = 0.3
+
+
+@dataclass(frozen=True, kw_only=True)
+class FeasibilitySettings:
+    """``control.feasibility``: passes, root assist gains, ILC gain (:mod:`.feasibility`)."""
+
+    passes: int = 4
+    root_kp: float = 2000.0
+    root_kd: float = 200.0
+    rot_kp: float = 400.0
+    rot_kd: float = 40.0
+    ilc_gain: float = 0.5
+    fall_margin_s: float = 0.3
+
+
+@dataclass(frozen=True, kw_only=True)
+class PhysicsCheckSettings:
+    """``control.physics_check``: friction coefficient of the contact-cone check."""
+
+    friction: float = 1.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class EvalSettings:
+    """``control.eval``: episodes per clip and controller, randomisation on or off."""
+
+    episodes: int = 2
+    randomize: bool = True
+
+
+@dataclass(frozen=True, kw_only=True)
+class RenderSettings:
+    """``control.render``: frame size (px), GIF rate (fps), longest render (s)."""
+
+    width: int = 320
+    height: int = 240
+    fps: int = 25
+    max_seconds: float = 4.0
+
+
+@section("control")
+@dataclass(frozen=True, kw_only=True)
+class ControlSettings:
+    """``control``: which policies run on which clips, and every part of their training."""
+
+    policy: str = "release"
+    release_dir: str | None = None
+    keywords: tuple[str, ...] | None = None
+    per_keyword: bool = False
+    train_variations: tuple[int, ...] = (0,)
+    eval_variations: tuple[int, ...] = (1,)
+    env: EnvSettings = field(default_factory=EnvSettings)
+    rewards: RewardSettings = field(default_factory=RewardSettings)
+    amp: AmpSettings = field(default_factory=AmpSettings)
+    ppo: PpoSettings = field(default_factory=PpoSettings)
+    randomization: RandomizationSettings = field(default_factory=RandomizationSettings)
+    feasibility: FeasibilitySettings = field(default_factory=FeasibilitySettings)
+    physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
+    eval: EvalSettings = field(default_factory=EvalSettings)
+    render: RenderSettings = field(default_factory=RenderSettings)
+
+
+def derive_seed(seed: int, *salt: int) -> int:
+    """A seed derived from the config's root ``seed`` and integer salts (stable across runs)."""
+    return int(np.random.SeedSequence([int(seed), *salt]).generate_state(1)[0])

@@ -2,10 +2,10 @@
 
 Outputs in the policy folder: ``policy.zip`` (SB3 PPO zip; load with ``PPO.load``),
 ``obs_norm.npz`` (when ``ppo.normalize_obs``: the running mean/variance of the observations that
-the policy's input is standardised with, ``(obs − mean) / sqrt(var + 1e-8)`` clipped to ±``clip``;
-plain arrays, no pickle), ``discriminator.pt`` (state_dict, ``weights_only`` loadable),
-``train.json`` (settings, the observation spec, learning curve: success = episodes that reach the
-clip's end without a fall, against environment steps and wall time).
+the policy's input is standardised with, see :mod:`e2h.control.policy`), ``discriminator.pt``
+(state_dict, ``weights_only`` loadable), ``train.json`` (settings, the observation spec, learning
+curve: success = episodes that reach the clip's end without a fall, against environment steps and
+wall time).
 
 Long runs: every ``ppo.checkpoint_every`` environment steps the same files (and the curve so far)
 are written atomically to ``{out}/checkpoint/``; ``ppo.max_wall_s`` stops training at a wall-time
@@ -16,6 +16,7 @@ up to ``total_timesteps`` in all.
 
 from __future__ import annotations
 
+import json
 import time
 from collections.abc import Mapping, Sequence
 from pathlib import Path
@@ -28,19 +29,25 @@ from stable_baselines3.common.callbacks import BaseCallback
 from stable_baselines3.common.monitor import Monitor
 from stable_baselines3.common.vec_env import DummyVecEnv, SubprocVecEnv, VecEnv, VecNormalize
 
-from e2h.control.env import TienKungEnv, observation_spec
+from e2h.control.amp import AMPPPO
+from e2h.control.env import TienKungEnv
 from e2h.control.expert import expert_pairs
+from e2h.control.observation import observation_spec
+from e2h.control.policy import OBS_CLIP, load_obs_norm, save_obs_norm
 from e2h.control.reference import Reference, load_references
-from e2h.control.settings import control_settings, seed_of
+from e2h.control.settings import ControlSettings, derive_seed
 from e2h.io_utils import atomic_path, write_json
 from e2h.robot.clip import RobotClip
 from e2h.robot.model import RobotModel
-from e2h.robot.spec import RobotSpec, robot_spec_from_config
+from e2h.robot.spec import RobotSpec
+from e2h.settings import as_dict
 
 
-def make_vec_env(references: Sequence[Reference], settings: Mapping[str, Any], spec: RobotSpec,
+def make_vec_env(references: Sequence[Reference], settings: ControlSettings, spec: RobotSpec,
                  n_envs: int, seed: int, kind: str = "dummy",
                  randomize: bool | None = None) -> VecEnv:
+    """``n_envs`` Monitor-wrapped envs over ``references`` (env ``rank`` seeded ``seed + rank``),
+    in one process (``dummy``) or one process each (``subproc``)."""
     def factory(rank: int):
         def make():
             env = TienKungEnv(references=references, settings=settings, spec=spec,
@@ -54,54 +61,6 @@ def make_vec_env(references: Sequence[Reference], settings: Mapping[str, Any], s
     venv = SubprocVecEnv(fns, start_method="fork") if kind == "subproc" else DummyVecEnv(fns)
     venv.seed(seed)
     return venv
-
-
-OBS_CLIP = 10.0
-
-
-def save_obs_norm(venv: VecNormalize, path: Path | str) -> None:
-    """The observation statistics of a VecNormalize as plain arrays (no pickle)."""
-    rms = venv.obs_rms
-    with atomic_path(path) as tmp:
-        np.savez(tmp, mean=rms.mean, var=rms.var, count=np.float64(rms.count),
-                 clip=np.float64(venv.clip_obs), epsilon=np.float64(venv.epsilon))
-
-
-def load_obs_norm(path: Path | str) -> dict[str, np.ndarray]:
-    """mean (D,), var (D,), count, clip, epsilon of :func:`save_obs_norm`; errors name the file."""
-    from e2h.errors import E2HInputError
-
-    try:
-        with np.load(path, allow_pickle=False) as npz:
-            norm = {k: np.asarray(npz[k], np.float64) for k in npz.files}
-    except (OSError, ValueError) as err:
-        raise E2HInputError(path, "<file>", f"not a readable npz ({err})") from None
-    for key in ("mean", "var", "count", "clip", "epsilon"):
-        if key not in norm:
-            raise E2HInputError(path, key, "missing")
-    return norm
-
-
-class NormalizedPolicy:
-    """A PPO model whose ``predict`` standardises raw env observations first (as in training)."""
-
-    def __init__(self, model, norm: Mapping[str, np.ndarray] | None):
-        self.model = model
-        self.observation_space = model.observation_space
-        self.action_space = model.action_space
-        self.norm = None
-        if norm is not None:
-            self.norm = (norm["mean"], np.sqrt(norm["var"] + float(norm["epsilon"])),
-                         float(norm["clip"]))
-
-    def normalize(self, obs: np.ndarray) -> np.ndarray:
-        if self.norm is None:
-            return obs
-        mean, std, clip = self.norm
-        return np.clip((obs - mean) / std, -clip, clip).astype(np.float32)
-
-    def predict(self, obs: np.ndarray, deterministic: bool = True):
-        return self.model.predict(self.normalize(obs), deterministic=deterministic)
 
 
 class CurveCallback(BaseCallback):
@@ -169,21 +128,21 @@ def _n_frames(path: Path | str) -> int:
     return RobotClip.load(path, min_frames=0).n_frames
 
 
-def build_model(venv: VecEnv, settings: Mapping[str, Any], seed: int,
+def build_model(venv: VecEnv, settings: ControlSettings, seed: int,
                 expert: np.ndarray | None):
-    ppo = settings["ppo"]
+    """SB3 PPO on ``venv`` with the ``ppo`` settings; :class:`~e2h.control.amp.AMPPPO` when
+    expert AMP pairs (N, 2F) are given."""
+    ppo = settings.ppo
     kwargs = dict(
-        n_steps=int(ppo["n_steps"]), batch_size=int(ppo["batch_size"]),
-        n_epochs=int(ppo["n_epochs"]), learning_rate=float(ppo["learning_rate"]),
-        gamma=float(ppo["gamma"]), gae_lambda=float(ppo["gae_lambda"]),
-        clip_range=float(ppo["clip_range"]), ent_coef=float(ppo["ent_coef"]),
-        policy_kwargs={"net_arch": {"pi": list(ppo["net_arch"]), "vf": list(ppo["net_arch"])},
-                       "log_std_init": float(ppo["log_std_init"])},
+        n_steps=int(ppo.n_steps), batch_size=int(ppo.batch_size),
+        n_epochs=int(ppo.n_epochs), learning_rate=float(ppo.learning_rate),
+        gamma=float(ppo.gamma), gae_lambda=float(ppo.gae_lambda),
+        clip_range=float(ppo.clip_range), ent_coef=float(ppo.ent_coef),
+        policy_kwargs={"net_arch": {"pi": list(ppo.net_arch), "vf": list(ppo.net_arch)},
+                       "log_std_init": float(ppo.log_std_init)},
         seed=seed, device="cpu", verbose=0)
     if expert is not None:
-        from e2h.control.amp import AMPPPO
-
-        return AMPPPO("MlpPolicy", venv, expert=expert, amp=settings["amp"], amp_seed=seed + 7,
+        return AMPPPO("MlpPolicy", venv, expert=expert, amp=settings.amp, amp_seed=seed + 7,
                       **kwargs)
     return PPO("MlpPolicy", venv, **kwargs)
 
@@ -202,25 +161,25 @@ def _write_policy(folder: Path, model, venv: VecEnv, use_amp: bool) -> None:
             torch.save(model.discriminator.state_dict(), tmp)
 
 
-def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
-                 expert_paths: Sequence[Path | str], out_dir: Path | str, *,
-                 total_timesteps: int | None = None, resume_from: Path | str | None = None,
-                 salt: int = 0) -> dict[str, Any]:
+def train_policy(settings: ControlSettings, spec: RobotSpec, seed: int,
+                 clip_paths: Sequence[Path | str], expert_paths: Sequence[Path | str],
+                 out_dir: Path | str, *, total_timesteps: int | None = None,
+                 resume_from: Path | str | None = None, salt: int = 0) -> dict[str, Any]:
     """Train (or continue) a policy; returns the ``train.json`` summary.
 
+    ``seed`` is the config's root seed (the run's seed derives from it and ``salt``);
     ``total_timesteps`` counts environment steps of the whole run, earlier runs resumed from
-    included; ``resume_from`` is a folder holding ``policy.zip`` (and ``obs_norm.npz``,
-    ``discriminator.pt``, ``curve.json`` when the run wrote them), ignored when absent."""
+    included (None: ``ppo.total_timesteps``); ``resume_from`` is a folder holding ``policy.zip``
+    (and ``obs_norm.npz``, ``discriminator.pt``, ``curve.json`` when the run wrote them), ignored
+    when absent."""
     torch.set_num_threads(1)
-    settings = control_settings(config)
-    spec = robot_spec_from_config(config)
-    env_cfg = settings["env"]
-    ppo = settings["ppo"]
-    dt = float(env_cfg["sim_dt"]) * int(env_cfg["decimation"])
-    loader = RobotModel.load(spec, float(env_cfg["sim_dt"]))
+    env_cfg = settings.env
+    ppo = settings.ppo
+    dt = float(env_cfg.sim_dt) * int(env_cfg.decimation)
+    loader = RobotModel.load(spec, float(env_cfg.sim_dt))
     references = load_references(list(clip_paths), loader, dt)
-    seed = seed_of(config, 11, salt)
-    use_amp = bool(settings["amp"]["enabled"])
+    seed = derive_seed(seed, 11, salt)
+    use_amp = bool(settings.amp.enabled)
     expert = None
     expert_source = "none"
     if use_amp:
@@ -231,11 +190,11 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
         if not experts:
             experts, expert_source = references, "kinematic (no feasible frames)"
         expert = expert_pairs(experts)
-    venv = make_vec_env(references, settings, spec, int(ppo["n_envs"]), seed,
-                        kind=str(ppo["vec_env"]))
-    if ppo["normalize_obs"]:
+    venv = make_vec_env(references, settings, spec, int(ppo.n_envs), seed,
+                        kind=str(ppo.vec_env))
+    if ppo.normalize_obs:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP,
-                            gamma=float(ppo["gamma"]))
+                            gamma=float(ppo.gamma))
     model = build_model(venv, settings, seed, expert)
     out_dir = Path(out_dir)
     rows: list[dict[str, float]] = []
@@ -253,16 +212,14 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
             model.discriminator.load_state_dict(torch.load(resume / "discriminator.pt",
                                                            weights_only=True))
         if (resume / "curve.json").is_file():
-            import json
-
             done = json.loads((resume / "curve.json").read_text())
             rows = done["curve"]
             model.num_timesteps = int(done["timesteps"])
             wall_before = float(done["wall_s"])
-    steps = int(total_timesteps or ppo["total_timesteps"])
+    steps = int(total_timesteps or ppo.total_timesteps)
     steps_before = int(model.num_timesteps)
     checkpoint_dir = out_dir / "checkpoint"
-    wall_budget = ppo["max_wall_s"]
+    wall_budget = ppo.max_wall_s
 
     def checkpoint(curve_rows: list[dict[str, float]]) -> None:
         _write_policy(checkpoint_dir, model, venv, use_amp)
@@ -272,7 +229,7 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
 
     curve = CurveCallback(rows, wall_offset=wall_before,
                           max_wall_s=None if wall_budget is None else float(wall_budget),
-                          checkpoint_every=int(ppo["checkpoint_every"]), save=checkpoint)
+                          checkpoint_every=int(ppo.checkpoint_every), save=checkpoint)
     start = time.perf_counter()
     remaining = max(0, steps - int(model.num_timesteps))
     if remaining:
@@ -280,21 +237,40 @@ def train_policy(config: Mapping[str, Any], clip_paths: Sequence[Path | str],
                     reset_num_timesteps=resumed_from is None)
     wall = wall_before + time.perf_counter() - start
     _write_policy(out_dir, model, venv, use_amp)
-    if int(ppo["checkpoint_every"]) and remaining:
+    if int(ppo.checkpoint_every) and remaining:
         checkpoint(curve.rows)              # the final state, so `resume` continues from here
     venv.close()
     amp_history = model.amp_history if use_amp else []
     summary = {
-        "robot": spec.name, "obs_spec": observation_spec(settings, spec.name, loader.n_joints),
+        "robot": spec.name, "obs_spec": observation_spec(env_cfg, spec.name, loader.n_joints),
         "clips": [r.name for r in references], "keywords": sorted({r.keyword for r in references}),
         "expert_source": expert_source, "expert_pairs": 0 if expert is None else len(expert),
         "amp": use_amp, "timesteps": int(model.num_timesteps), "wall_s": wall,
         "steps_per_s": (model.num_timesteps - steps_before) / max(wall - wall_before, 1e-9),
-        "seed": seed, "obs_normalized": bool(ppo["normalize_obs"]),
+        "seed": seed, "obs_normalized": bool(ppo.normalize_obs),
         "total_timesteps": steps, "stopped_at_wall_budget": curve.stopped_at_wall_budget,
         "max_wall_s": wall_budget, "resumed_from": resumed_from,
-        "settings": {k: settings[k] for k in ("env", "rewards", "amp", "ppo", "randomization")},
+        "settings": {k: as_dict(getattr(settings, k))
+                     for k in ("env", "rewards", "amp", "ppo", "randomization")},
         "curve": curve.rows, "amp_history": amp_history,
     }
     write_json(out_dir / "train.json", summary)
     return summary
+
+
+def training_log(summary: Mapping[str, Any]) -> tuple[dict[str, Any], dict[str, float],
+                                                      dict[str, list[float]]]:
+    """(params, metrics, metric histories) of a :func:`train_policy` summary for MLflow: the
+    clips, AMP and its expert data, the PPO settings; steps, wall s, steps/s; the learning curve
+    (success, episode length and return, wall s) and the discriminator's history per rollout."""
+    history = {k: [r[k] for r in summary["curve"]] for k in ("success", "ep_len", "ep_return",
+                                                              "wall_s")}
+    for key in ("d_expert", "d_policy", "disc_loss", "style_reward"):
+        if summary["amp_history"] and key in summary["amp_history"][0]:
+            history[f"amp_{key}"] = [r[key] for r in summary["amp_history"]]
+    params = {"clips": ",".join(summary["clips"]), "amp": summary["amp"],
+              "expert_source": summary["expert_source"]} | {
+        f"ppo.{k}": v for k, v in summary["settings"]["ppo"].items()}
+    metrics = {"timesteps": summary["timesteps"], "wall_s": summary["wall_s"],
+               "steps_per_s": summary["steps_per_s"]}
+    return params, metrics, history

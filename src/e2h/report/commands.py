@@ -1,4 +1,5 @@
-"""``e2h report ...``: the per-subject and the across-subject HTML reports."""
+"""``e2h report subject | summary``: the per-subject and the across-subject HTML reports (each
+parses its arguments, calls one library function and logs one MLflow run)."""
 
 from __future__ import annotations
 
@@ -8,7 +9,6 @@ from pathlib import Path
 from e2h.cli_args import add_config_argument
 from e2h.report.subject import build_subject_report
 from e2h.report.summary import build_summary_report
-from e2h.reporting import read_fragment
 from e2h.tracking import RunKey, log_run
 
 
@@ -33,12 +33,10 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def _run_subject_report(args: argparse.Namespace) -> int:
-    out = build_subject_report(args.subject, args.fragments, args.out)
-    sections = [read_fragment(f)["title"] for f in args.fragments]
+    sections = build_subject_report(args.subject, args.fragments, args.out)
     log_run(args.config, RunKey("report", subject=args.subject),
-            params={"sections": ",".join(sections)}, artifacts=[out])
+            params={"sections": ",".join(sections)}, artifacts=[args.out])
     return 0
-
 
 
 def _run_summary_report(args: argparse.Namespace) -> int:

@@ -11,11 +11,12 @@ from e2h.io_utils import atomic_path
 from e2h.reporting import read_fragment
 
 
-def build_subject_report(subject: str, fragment_dirs: list[Path], out_html: Path) -> Path:
-    """Assemble one ``mne.Report`` from fragments (sorted by their ``order``) and save it."""
+def build_subject_report(subject: str, fragment_dirs: list[Path], out_html: Path) -> list[str]:
+    """Assemble one ``mne.Report`` from fragments (sorted by their ``order``) and save it to
+    ``out_html``; returns the fragments' titles in the order given."""
     report = mne.Report(title=f"E2H — sub-{subject}", verbose=False)
-    fragments = sorted((read_fragment(f) for f in fragment_dirs), key=lambda m: m["order"])
-    for fragment in fragments:
+    given = [read_fragment(f) for f in fragment_dirs]
+    for fragment in sorted(given, key=lambda m: m["order"]):
         tag = re.sub(r"[^a-z0-9]+", "-", fragment["title"].lower()).strip("-")
         for item in fragment["items"]:
             path = fragment["folder"] / item["file"]
@@ -27,4 +28,4 @@ def build_subject_report(subject: str, fragment_dirs: list[Path], out_html: Path
                                 tags=(tag,))
     with atomic_path(out_html) as tmp:
         report.save(tmp, overwrite=True, open_browser=False, verbose=False)
-    return out_html
+    return [fragment["title"] for fragment in given]

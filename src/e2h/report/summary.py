@@ -7,13 +7,14 @@ from pathlib import Path
 import mne
 import pandas as pd
 
-from e2h.closedloop.commands import paper_table, read_summary_rows
+from e2h.closedloop.summary import paper_table, read_summary_rows
 from e2h.io_utils import atomic_path
 
 SUMMARY_SECTIONS = ("Decoding", "Closed loop", "Motion generation", "Control")
 
 
 def _tsv_html(path: Path, float_format: str = "{:.3f}") -> str:
+    """A TSV as an HTML table (floats formatted with ``float_format``)."""
     table = pd.read_csv(path, sep="\t", keep_default_na=False, na_values=["nan", "NaN"])
     return table.to_html(index=False, float_format=float_format.format, border=0,
                          classes="table table-sm", na_rep="NaN")

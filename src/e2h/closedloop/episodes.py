@@ -1,0 +1,124 @@
+"""The closed-loop episodes of one subject × vocabulary × strategy (``e2h closedloop episodes``):
+for every decoder and controller, ``episodes_per_intent`` episodes of every intent
+(:mod:`e2h.closedloop.episode`), their summary and success curve, in one JSON result.
+
+Each episode has its own seed, the same for every strategy (common random numbers: strategies
+meet the same trials and executions as long as they make the same choices). An attempt's fixed
+time is ``closedloop.protocol``, falling back to the synthetic protocol's fixation, cue and
+silent-speech window, plus the decoder's measured time per trial.
+"""
+
+from __future__ import annotations
+
+import json
+import logging
+import zlib
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from e2h.closedloop.episode import AttemptTiming, EpisodeResult, run_episode
+from e2h.closedloop.executions import ExecutionTable
+from e2h.closedloop.metrics import budget_grid, success_curve, summarize
+from e2h.closedloop.settings import ClosedLoopSettings, ProtocolSettings
+from e2h.closedloop.strategies import Strategy, make_strategy
+from e2h.closedloop.trials import TrialPool
+from e2h.errors import E2HInputError
+from e2h.io_utils import write_json
+
+log = logging.getLogger(__name__)
+
+# (decoder name, its folder) → seconds to decode one trial
+DecodeSeconds = Callable[[str, Path], float]
+
+
+def attempt_timing(protocol: ProtocolSettings, synthetic: Mapping[str, float],
+                   decode_s: float) -> AttemptTiming:
+    """The attempt's fixed parts: ``closedloop.protocol`` keys, falling back to the synthetic
+    protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s."""
+    fallback = {"fixation_s": synthetic["fixation_s"], "cue_s": synthetic["cue_s"],
+                "thinking_s": synthetic["speech_s"]}
+    values = {k: float(getattr(protocol, k) if getattr(protocol, k) is not None else v)
+              for k, v in fallback.items()}
+    return AttemptTiming(decode_s=float(decode_s), **values)
+
+
+def episode_seed(seed: int, subject: str, vocab: str, decoder: str, index: int) -> int:
+    """Per-episode seed, the same for every strategy (common random numbers: strategies meet
+    the same trials and executions as long as they make the same choices)."""
+    return int(zlib.crc32(f"{seed}/{subject}/{vocab}/{decoder}/{index}".encode()))
+
+
+def run_decoder_episodes(pool: TrialPool, decoder: str, subject: str, vocab: str,
+                         strategy: Strategy, executions: ExecutionTable, timing: AttemptTiming,
+                         settings: ClosedLoopSettings, motion_of: Mapping[str, str], seed: int
+                         ) -> list[EpisodeResult]:
+    """``episodes_per_intent`` episodes of every intent of ``pool`` (round-robin over intents);
+    ``motion_of``: vocabulary word → the motion the robot performs, ``seed``: the root seed."""
+    episodes = []
+    index = 0
+    for _ in range(int(settings.episodes_per_intent)):
+        for intent in pool.intents():
+            rng = np.random.default_rng(episode_seed(int(seed), subject, vocab, decoder, index))
+            index += 1
+            episodes.append(run_episode(intent, pool.keywords, motion_of,
+                                        pool.sampler(intent, rng), strategy, executions,
+                                        timing, float(settings.budget_s), rng))
+    return episodes
+
+
+def read_latency(path: Path) -> dict[str, float]:
+    """Generation seconds per motion keyword (``e2h closedloop execute --latency``)."""
+    try:
+        return json.loads(path.read_text())["generation_s"]
+    except (OSError, json.JSONDecodeError, KeyError) as err:
+        raise E2HInputError(path, "generation_s", f"unreadable ({err})") from None
+
+
+def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
+                         strategy_name: str, decoder_dirs: Sequence[Path],
+                         executions_path: Path, latency_path: Path,
+                         decode_seconds: DecodeSeconds, synthetic_protocol: Mapping[str, float],
+                         motion_of: Mapping[str, str], seed: int, out: Path
+                         ) -> dict[str, float]:
+    """Every decoder × controller's episodes; the result JSON ``out`` (summary, timing,
+    success curve over :func:`~e2h.closedloop.metrics.budget_grid`, every episode).
+
+    Args:
+        decoder_dirs: decoder folders (``predictions.tsv``), named by the decoder.
+        decode_seconds: the decoder's time per trial (the decode stage measures it).
+        synthetic_protocol: ``synth.eeg.protocol`` (``fixation_s``, ``cue_s``, ``speech_s``).
+        motion_of: vocabulary word → motion keyword; ``seed``: the config's root seed.
+
+    Returns: the metrics ``{decoder}.{controller}.{summary key}``.
+    """
+    strategy = make_strategy(strategy_name, settings.feedback_aware)
+    latency = read_latency(latency_path)
+    tables = {c: ExecutionTable.read(executions_path, latency, c) for c in settings.controllers}
+    budgets = budget_grid(float(settings.budget_s))
+    payload: dict[str, Any] = {"subject": subject, "vocab": vocab, "strategy": strategy_name,
+                               "budget_s": float(settings.budget_s),
+                               "budgets_s": budgets.tolist(), "runs": []}
+    metrics: dict[str, float] = {}
+    for folder in decoder_dirs:
+        decoder = folder.name
+        pool = TrialPool.from_predictions(folder / "predictions.tsv")
+        timing = attempt_timing(settings.protocol, synthetic_protocol,
+                                decode_seconds(decoder, folder))
+        for controller, executions in tables.items():
+            episodes = run_decoder_episodes(pool, decoder, subject, vocab, strategy, executions,
+                                            timing, settings, motion_of, seed)
+            summary = summarize(episodes)
+            payload["runs"].append({
+                "decoder": decoder, "controller": controller, "summary": summary,
+                "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
+                "success_curve": success_curve(episodes, budgets).tolist(),
+                "episodes": [e.to_dict() for e in episodes]})
+            metrics |= {f"{decoder}.{controller}.{k}": v for k, v in summary.items()}
+            log.info("sub-%s vocab-%s %s %s %s: success %.3f, attempts %.2f, attempt top-1 "
+                     "%.3f", subject, vocab, strategy_name, decoder, controller,
+                     summary["success_rate"], summary["mean_attempts"], summary["attempt_top1"])
+    write_json(out, payload)
+    return metrics

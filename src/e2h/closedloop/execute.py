@@ -1,0 +1,203 @@
+"""Measuring the executions (``e2h closedloop execute``): every generated robot clip executed by
+the control policy in MuJoCo, and judged, as described in :mod:`e2h.closedloop.executions`; plus
+the generation latency the episodes add to an attempt."""
+
+from __future__ import annotations
+
+import logging
+import time
+from collections.abc import Callable, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import torch
+
+from e2h.closedloop.executions import EXECUTION_COLUMNS, policy_assignment
+from e2h.control.env import TienKungEnv
+from e2h.control.policy import load_policy
+from e2h.control.reference import load_references
+from e2h.control.settings import ControlSettings, derive_seed
+from e2h.control.tables import write_tsv
+from e2h.errors import E2HInputError
+from e2h.io_utils import write_json
+from e2h.motion.generate import MotionGenerator, description, keyword_seed, load_torch
+from e2h.motion.judge import Judge, load_robot_points
+from e2h.robot.clip import RobotClip
+from e2h.robot.model import RobotModel
+from e2h.robot.spec import RobotSpec
+
+log = logging.getLogger(__name__)
+
+
+def clip_keyword(path: Path) -> str:
+    """The ``keyword`` field of a robot clip npz."""
+    return RobotClip.load(path, require=("keyword",)).keyword
+
+
+def rollout_qpos(env, act: Callable[[np.ndarray], np.ndarray], clip: int, seed: int
+                 ) -> tuple[np.ndarray, bool]:
+    """qpos trajectory (T, nq) at the policy rate of one episode from the clip's first frame,
+    and whether it ended in a fall."""
+    obs, _ = env.reset(seed=seed, options={"clip": clip, "frame": 0, "init_noise": 0.0})
+    trace = [env.data.qpos.copy()]
+    while True:
+        obs, _, terminated, truncated, _ = env.step(act(obs))
+        trace.append(env.data.qpos.copy())
+        if terminated or truncated:
+            return np.asarray(trace), bool(terminated)
+
+
+def save_executed(path: Path, qpos: np.ndarray, fps: float, keyword: str, name: str,
+                  robot: str, fell: bool) -> None:
+    """An executed trajectory (qpos (T, nq) at ``fps``) as a robot clip (``source: executed``)."""
+    RobotClip(qpos=qpos, fps=fps, keyword=keyword, name=name, robot=robot, source="executed",
+              extras={"fell": np.bool_(fell)}).save(path)
+
+
+def judge_file(judge, robot_kinematics, path: Path) -> tuple[str, np.ndarray]:
+    """(predicted keyword, probabilities (K,)) of an executed robot clip; ``"none"`` when it is
+    too short for the judge (a fall in the first few frames)."""
+    try:
+        clip = load_robot_points(path, judge.names, robot_kinematics)
+    except E2HInputError:
+        return "none", np.zeros(len(judge.keywords))
+    _, probs = judge.judge(clip.points)
+    return judge.keywords[int(np.argmax(probs))], probs
+
+
+def verdict(judge, robot_kinematics, path: Path, keyword: str) -> dict[str, Any]:
+    """The judge's keyword for a robot clip, its probability, and the probability it gives
+    ``keyword`` (NaN when the judge does not know it)."""
+    judged, probs = judge_file(judge, robot_kinematics, path)
+    return {"judged": judged,
+            "judged_p": float(probs.max()) if probs.size else float("nan"),
+            "keyword_p": (float(probs[judge.keywords.index(keyword)])
+                          if keyword in judge.keywords else float("nan"))}
+
+
+def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[str, Any],
+                       policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
+                       make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
+                       judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
+                       robot_name: str) -> list[dict[str, Any]]:
+    """Execute every clip of every keyword ``rollouts`` times; one row per execution.
+
+    Args:
+        clips: motion keyword → its generated robot clip files.
+        policies: policy name → policy (``predict(obs, deterministic)``).
+        policy_of: motion keyword → the policy name that executes it.
+        trained_on: motion keyword → whether that policy trained on the keyword.
+        make_env: references → a TienKungEnv over them (randomisation as evaluation).
+        load_refs: clip files → control references at the policy rate.
+    """
+    rows = []
+    for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
+        refs = load_refs(list(paths))
+        for path, ref in zip(paths, refs, strict=True):
+            rows.append(kinematic_row(path, ref, keyword, judge, robot_kinematics, out_dir,
+                                      robot_name))
+        env = make_env(refs)
+        model = policies[policy_of[keyword]]
+
+        def act(obs, model=model):
+            return model.predict(obs, deterministic=True)[0]
+
+        try:
+            for c_index, ref in enumerate(refs):
+                for r in range(int(rollouts)):
+                    qpos, fell = rollout_qpos(env, act, c_index,
+                                              seed + 10_000 * k_index + 100 * c_index + r)
+                    path = out_dir / f"{ref.name}_r{r}.npz"
+                    save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
+                    rows.append({
+                        "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
+                        "policy": policy_of[keyword],
+                        "policy_trained_on_keyword": bool(trained_on[keyword]),
+                        "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
+                        "clip_s": ref.duration, "file": path.name}
+                        | verdict(judge, robot_kinematics, path, keyword))
+        finally:
+            env.close()
+    return rows
+
+
+def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_dir: Path,
+                  robot_name: str) -> dict[str, Any]:
+    """The generated robot clip judged as it is (saved beside the executions for renders)."""
+    target = out_dir / f"{ref.name}_kinematic.npz"
+    save_executed(target, ref.qpos, 1.0 / ref.dt, keyword, ref.name, robot_name, False)
+    return {"controller": "kinematic", "keyword": keyword, "clip": ref.name, "rollout": 0,
+            "policy": "", "policy_trained_on_keyword": False, "fell": False,
+            "executed_s": ref.duration, "clip_s": ref.duration, "file": target.name
+            } | verdict(judge, robot_kinematics, Path(path), keyword)
+
+
+def generation_latency(generator, keywords: Sequence[str], seed: int,
+                       options: Mapping[str, Any]) -> dict[str, float]:
+    """Seconds the LM + decoder take to generate one clip of each keyword (one sample, timed);
+    ``seed``: the config's root seed, ``options``: the generation settings (``motion.generate``)."""
+    out = {}
+    for index, keyword in enumerate(keywords):
+        start = time.perf_counter()
+        generator.generate(description(keyword), 1, keyword_seed(seed, index), options)
+        out[keyword] = time.perf_counter() - start
+    return out
+
+
+def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], release: bool,
+                    policy_words: Mapping[str, Sequence[str]], control: ControlSettings,
+                    spec: RobotSpec, rollouts: int, seed: int, judge_path: Path,
+                    tokenizer_path: Path, lm_path: Path, generate_options: Any, out_dir: Path,
+                    table: Path, latency_path: Path) -> dict[str, float]:
+    """Measure every clip's executions and the generation latency; write the executed
+    trajectories to ``out_dir``, the rows to ``table`` (:data:`EXECUTION_COLUMNS`) and the
+    latency (s per clip per keyword) to ``latency_path``.
+
+    Args:
+        policy_dirs: policy name → its folder (releases when ``release``).
+        policy_words: the configured policies → the keywords each trained on
+            (:func:`e2h.control.clips.policies`); those without a folder are left out.
+        rollouts: executions per clip (``closedloop.rollouts_per_clip``); ``seed``: the config's
+            root seed; ``generate_options``: the generation settings (``motion.generate``).
+
+    Returns: the run's metrics (executions, seconds, fall and accepted rates, mean generation s).
+    """
+    torch.set_num_threads(1)
+    models = {name: load_policy(folder, spec, control.env, release)[0]
+              for name, folder in policy_dirs.items()}
+    words = {p: w for p, w in policy_words.items() if p in models}
+    by_keyword: dict[str, list[Path]] = {}
+    for path in clips:
+        by_keyword.setdefault(clip_keyword(path), []).append(path)
+    policy_of, trained = policy_assignment(sorted(by_keyword), words)
+    sim = RobotModel.load(spec, float(control.env.sim_dt))
+    dt = sim.sim_dt * int(control.env.decimation)
+    randomize = bool(control.eval.randomize)
+    judge = Judge.from_state(load_torch(judge_path))
+    kinematics = RobotModel.load(spec)
+    start = time.perf_counter()
+    out_dir.mkdir(parents=True, exist_ok=True)
+    rows = measure_executions(
+        by_keyword, models, policy_of, trained,
+        make_env=lambda refs: TienKungEnv(references=refs, settings=control, spec=spec,
+                                          randomize=randomize, random_start=False),
+        load_refs=lambda paths: load_references(paths, sim, dt), judge=judge,
+        robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
+        seed=derive_seed(seed, 23), robot_name=spec.name)
+    execute_s = time.perf_counter() - start
+    generator = MotionGenerator.load(tokenizer_path, lm_path)
+    latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)
+    write_tsv(table, EXECUTION_COLUMNS, rows)
+    write_json(latency_path, {"generation_s": latency, "unit": "s per clip, LM + decoder, "
+                              "one thread, one sample timed per keyword"})
+    accepted = [not r["fell"] and r["judged"] == r["keyword"] for r in rows]
+    metrics = {"executions": float(len(rows)), "seconds": execute_s,
+               "fall_rate": float(np.mean([r["fell"] for r in rows])),
+               "accepted_rate": float(np.mean(accepted)),
+               "generation_s_mean": float(np.mean(list(latency.values())))}
+    for keyword in sorted(by_keyword):
+        mine = [a for a, r in zip(accepted, rows, strict=True) if r["keyword"] == keyword]
+        metrics[f"accepted.{keyword}"] = float(np.mean(mine))
+    log.info("executions: %s", {k: round(v, 3) for k, v in metrics.items()})
+    return metrics

@@ -1,0 +1,182 @@
+"""The closed loop's summary across subjects (``e2h closedloop summary``): one row per subject ×
+vocabulary × strategy × decoder × controller plus a ``mean`` row per condition (``summary.tsv``),
+the paper's table (``summary.md``, also in the across-subject report) and success vs budget
+(the curve figure)."""
+
+from __future__ import annotations
+
+import csv
+import json
+from collections.abc import Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pandas as pd
+
+from e2h.errors import E2HInputError
+from e2h.io_utils import atomic_path
+
+SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller", "episodes",
+                   "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
+                   "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
+                   "mean_decode_s", "mean_generation_s", "mean_execution_s", "fail_decoding",
+                   "fail_fell", "fail_wrong_motion", "fail_no_motion",
+                   "exec_success_given_decoded", "wrong_decode_share_of_successes")
+PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
+
+
+def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
+    """One row per subject × vocabulary × strategy × decoder × controller, plus a ``mean``
+    subject row per condition."""
+    rows = []
+    for result in results:
+        for run in result["runs"]:
+            n_words = len({e["intent"] for e in run["episodes"]})
+            rows.append({"subject": result["subject"], "vocab": result["vocab"],
+                         "n_words": n_words, "strategy": result["strategy"],
+                         "decoder": run["decoder"], "controller": run["controller"]}
+                        | run["summary"])
+    condition = ("vocab", "strategy", "decoder", "controller")
+    means = []
+    for key in sorted({tuple(r[c] for c in condition) for r in rows}):
+        mine = [r for r in rows if tuple(r[c] for c in condition) == key]
+        mean = dict(zip(condition, key, strict=True)) | {"subject": "mean",
+                                                         "n_words": mine[0]["n_words"]}
+        for column in SUMMARY_COLUMNS[6:]:
+            values = np.array([r.get(column, np.nan) for r in mine], float)
+            mean[column] = (float(np.nanmean(values)) if np.isfinite(values).any()
+                            else float("nan"))
+        means.append(mean)
+    order = {"naive": 0, "feedback_aware": 1}
+    return sorted(rows + means, key=lambda r: (r["vocab"] != "6", r["controller"] != "policy",
+                                               r["decoder"], order.get(r["strategy"], 9),
+                                               r["subject"] == "mean", r["subject"]))
+
+
+def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
+    """The paper's layout: one row per vocabulary × decoder × strategy, success within the
+    budget per subject (columns) and their mean, next to the mean per-attempt top-1, the mean
+    attempt time and the paper's success rate."""
+    subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
+    out = []
+    condition = ("vocab", "decoder", "controller", "strategy")
+    for mean in (r for r in rows if r["subject"] == "mean"):
+        mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
+                and all(r[c] == mean[c] for c in condition)}
+        row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
+               "robot": mean["controller"], "strategy": mean["strategy"]}
+        row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
+        row |= {"mean": _pct(mean["success_rate"]),
+                "decoder top-1": _pct(mean["first_attempt_top1"]),
+                "all-attempt top-1": _pct(mean["attempt_top1"]),
+                "attempts": f"{mean['mean_attempts']:.1f}",
+                "attempt (s)": f"{mean['mean_attempt_s']:.1f}",
+                "fell / wrong motion": f"{_pct(mean['fail_fell'])} / "
+                                       f"{_pct(mean['fail_wrong_motion'])}",
+                "accepted after a wrong decode": _pct(
+                    mean["wrong_decode_share_of_successes"]),
+                "paper": _pct(PAPER_SUCCESS[mean["vocab"]]) if mean["vocab"] in PAPER_SUCCESS
+                else ""}
+        out.append(row)
+    return out
+
+
+def _pct(value: float) -> str:
+    return "n/a" if not np.isfinite(value) else f"{100 * value:.1f} %"
+
+
+def summary_markdown(rows: Sequence[Mapping[str, Any]], budget_s: float) -> str:
+    table = paper_table(rows)
+    lines = [f"Success within {budget_s:g} s per subject and mean. Decoder top-1: first "
+             "attempts (the decoder's held-out accuracy); all-attempt top-1: every attempt's "
+             "keyword, after the strategy; fell / wrong motion: failed attempts by robot cause, "
+             "as shares of all attempts; accepted after a wrong decode: share of successes "
+             "whose accepted clip was another keyword's. Paper: 52.34 % (6 words), 38.22 % "
+             "(24 words).", ""]
+    if table:
+        lines.append("| " + " | ".join(table[0]) + " |")
+        lines.append("|" + "---|" * len(table[0]))
+        lines += ["| " + " | ".join(row.values()) + " |" for row in table]
+    return "\n".join(lines) + "\n"
+
+
+def read_summary_rows(path: Path) -> list[dict[str, Any]]:
+    """summary.tsv back as rows (subject and vocabulary as text)."""
+    table = pd.read_csv(path, sep="\t", dtype={"subject": str, "vocab": str})
+    return table.to_dict("records")
+
+
+def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> None:
+    """Mean success vs budget per vocabulary × decoder × controller × strategy (paper values
+    as markers)."""
+    # heavy: matplotlib, for the summary and the report fragment only (not the report stage)
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    vocabs = sorted({r["vocab"] for r in results}, key=int)
+    fig, axes = plt.subplots(1, len(vocabs), figsize=(5.5 * len(vocabs), 4), squeeze=False)
+    for ax, vocab in zip(axes[0], vocabs, strict=True):
+        curves: dict[tuple[str, str, str], list] = {}
+        budgets = None
+        for r in results:
+            if r["vocab"] != vocab:
+                continue
+            budgets = r["budgets_s"]
+            for run in r["runs"]:
+                curves.setdefault((run["decoder"], run["controller"], r["strategy"]),
+                                  []).append(run["success_curve"])
+        colours = {}
+        for (decoder, controller, strategy), values in sorted(curves.items()):
+            colour = colours.setdefault((decoder, controller), f"C{len(colours)}")
+            ax.plot(budgets, 100 * np.mean(values, axis=0), color=colour,
+                    ls="-" if strategy == "feedback_aware" else "--",
+                    label=f"{decoder}, {controller}, {strategy}")
+        if budgets is not None and vocab in PAPER_SUCCESS:
+            ax.plot([budgets[-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10, label="paper")
+        ax.set(title=f"vocabulary {vocab}", xlabel="time budget (s)",
+               ylabel="episodes succeeded (%)", ylim=(0, 100))
+        ax.grid(alpha=0.3)
+        ax.legend(fontsize=7)
+    fig.tight_layout()
+    with atomic_path(path) as tmp:
+        fig.savefig(tmp, dpi=90)
+    plt.close(fig)
+
+
+def read_results(paths: Sequence[Path]) -> list[dict[str, Any]]:
+    """The closed-loop result JSONs (``e2h closedloop episodes --out``); errors name the file."""
+    results = []
+    for path in paths:
+        try:
+            results.append(json.loads(path.read_text()))
+        except (OSError, json.JSONDecodeError) as err:
+            raise E2HInputError(path, "<file>", f"not a closed-loop result ({err})") from None
+    return results
+
+
+def write_summary_tsv(rows: Sequence[Mapping[str, Any]], path: Path) -> None:
+    """The rows as ``summary.tsv`` (:data:`SUMMARY_COLUMNS`, floats as ``%.4g``)."""
+    with atomic_path(path) as tmp, open(tmp, "w", newline="") as handle:
+        writer = csv.writer(handle, delimiter="\t", lineterminator="\n")
+        writer.writerow(SUMMARY_COLUMNS)
+        for row in rows:
+            writer.writerow([f"{row[c]:.4g}" if isinstance(row[c], float) else row[c]
+                             for c in SUMMARY_COLUMNS])
+
+
+def closed_loop_summary(result_paths: Sequence[Path], budget_s: float, out_tsv: Path,
+                        out_markdown: Path, curve: Path) -> dict[str, float]:
+    """``summary.tsv``, the paper's table as markdown and the success-vs-budget figure of the
+    results; returns the mean success per condition
+    (``{decoder}.{controller}.{strategy}.vocab{vocab}.success``)."""
+    results = read_results(result_paths)
+    rows = summary_rows(results)
+    write_summary_tsv(rows, out_tsv)
+    with atomic_path(out_markdown) as tmp:
+        tmp.write_text(summary_markdown(rows, float(budget_s)))
+    plot_success_curves(results, curve)
+    return {f"{r['decoder']}.{r['controller']}.{r['strategy']}.vocab{r['vocab']}.success":
+            r["success_rate"] for r in rows if r["subject"] == "mean"}
