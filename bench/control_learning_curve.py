@@ -14,6 +14,8 @@ from pathlib import Path
 
 import numpy as np
 
+from e2h.io_utils import atomic_path
+
 
 def smooth(values: np.ndarray, window: int) -> np.ndarray:
     """Trailing mean over ``window`` rollouts, NaN rows (no finished episode) skipped."""
@@ -31,12 +33,10 @@ def main() -> None:
     parser.add_argument("--out", type=Path, required=True, help="PNG")
     parser.add_argument("--window", type=int, default=5, help="rollouts in the running mean")
     args = parser.parse_args()
-    import matplotlib
+    import matplotlib  # heavy: only for the figure, after the arguments are checked
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
-
-    from e2h.io_utils import atomic_path
 
     train = json.loads(args.train_json.read_text())
     curve = train["curve"]

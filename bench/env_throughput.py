@@ -22,15 +22,22 @@ SubprocVecEnv rate is wall time only (its work happens in child processes).
 from __future__ import annotations
 
 import argparse
+import dataclasses
 import json
 import os
 import time
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import mujoco  # noqa: E402
-import numpy as np  # noqa: E402
-import torch  # noqa: E402
+import mujoco
+import numpy as np
+import torch
+
+from e2h.control.env import TienKungEnv
+from e2h.control.expert import expert_pairs
+from e2h.control.settings import ControlSettings
+from e2h.control.train import build_model, make_vec_env
+from e2h.robot.spec import tienkung_lite
 
 
 class Clock:
@@ -75,15 +82,8 @@ def main() -> None:
                         "measurements")
     args = parser.parse_args()
     torch.set_num_threads(1)
-
-    from e2h.control.env import TienKungEnv
-    from e2h.control.expert import expert_pairs
-    from e2h.control.settings import control_settings
-    from e2h.control.train import build_model, make_vec_env
-    from e2h.robot.spec import tienkung_lite
-
     spec = tienkung_lite()
-    settings = control_settings({})
+    settings = ControlSettings()
     env = TienKungEnv(clip_paths=args.clips or None, settings=settings, random_start=False)
     model = env.model
     qpos0 = env.references[0].qpos[0]
@@ -116,8 +116,8 @@ def main() -> None:
                 venv.step(actions)
         result[f"vec_{kind}_2envs_wall_steps_per_s"] = args.steps / clock.wall
         venv.close()
-    ppo = dict(settings["ppo"]) | {"n_steps": 512, "n_envs": 2}
-    settings = settings | {"ppo": ppo}
+    settings = dataclasses.replace(
+        settings, ppo=dataclasses.replace(settings.ppo, n_steps=512, n_envs=2))
     for name, expert in (("ppo", None), ("ppo_amp", expert_pairs(env.references))):
         venv = make_vec_env(env.references, settings, spec, 2, seed=0)
         algo = build_model(venv, settings, 0, expert)

@@ -1,16 +1,27 @@
-"""Closed-loop units: trial pool, strategies, episodes, metrics, summary (no MuJoCo needed)."""
+"""Closed-loop units: trial pool, strategies, episodes, metrics, summary (no MuJoCo needed;
+these modules run where only the decoders are installed)."""
 
 from __future__ import annotations
+
+import json
 
 import numpy as np
 import pandas as pd
 import pytest
 
 from e2h.closedloop.episode import AttemptTiming, classify, run_episode
+from e2h.closedloop.episodes import attempt_timing, closed_loop_episodes
 from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable, policy_assignment
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
+from e2h.closedloop.settings import ClosedLoopSettings, ProtocolSettings
 from e2h.closedloop.strategies import FeedbackAwareStrategy, NaiveStrategy, make_strategy
-from e2h.closedloop.summary import PAPER_SUCCESS, summary_rows
+from e2h.closedloop.summary import (
+    PAPER_SUCCESS,
+    SUMMARY_COLUMNS,
+    closed_loop_summary,
+    read_summary_rows,
+    summary_rows,
+)
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
 
@@ -185,3 +196,95 @@ def test_execution_table_reads_one_controller(tmp_path):
     pd.DataFrame(rows[:1]).to_csv(path, sep="\t", index=False)
     with pytest.raises(E2HInputError, match="controller"):
         ExecutionTable.read(path, {}, "kinematic")
+
+
+def test_attempt_timing_falls_back_to_the_synthetic_protocol():
+    synthetic = {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 2.0, "baseline_s": 10.0}
+    timing = attempt_timing(ProtocolSettings(cue_s=0.25), synthetic, 0.01)
+    assert (timing.fixation_s, timing.cue_s, timing.thinking_s) == (1.5, 0.25, 2.0)
+    assert timing.protocol_s == pytest.approx(3.75) and timing.decode_s == 0.01
+
+
+def _loop_inputs(tmp_path):
+    """A decoder folder (predictions.tsv), the executions table and the latency json."""
+    rng = np.random.default_rng(3)
+    folder = tmp_path / "conformer"
+    folder.mkdir()
+    truth = [WORDS[i % 3] for i in range(12)]
+    predictions(folder / "predictions.tsv", rng.dirichlet(np.ones(3), size=12), truth)
+    rows = [{c: 0 for c in EXECUTION_COLUMNS} | {
+        "controller": controller, "keyword": w, "clip": f"{w}_0", "fell": fell,
+        "executed_s": 2.0, "judged": w, "file": f"{w}_{controller}.npz"}
+        for w in WORDS for controller, fell in (("policy", w == "jumping"), ("kinematic", False))]
+    table = tmp_path / "executions.tsv"
+    pd.DataFrame(rows).to_csv(table, sep="\t", index=False)
+    latency = tmp_path / "latency.json"
+    latency.write_text(json.dumps({"generation_s": dict.fromkeys(WORDS, 0.3)}))
+    return folder, table, latency
+
+
+def test_closed_loop_episodes_write_every_decoder_and_controller(tmp_path):
+    folder, table, latency = _loop_inputs(tmp_path)
+    settings = ClosedLoopSettings(episodes_per_intent=3, budget_s=30.0)
+    synthetic = {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 1.5}
+
+    def run(strategy, out):
+        return closed_loop_episodes(settings, "01", "6", strategy, [folder], table, latency,
+                                    lambda decoder, path: 0.02, synthetic, MOTION_OF, 7, out)
+
+    metrics = run("naive", tmp_path / "naive.json")
+    result = json.loads((tmp_path / "naive.json").read_text())
+    assert [(r["decoder"], r["controller"]) for r in result["runs"]] == [
+        ("conformer", "policy"), ("conformer", "kinematic")]
+    policy, kinematic = result["runs"]
+    assert len(policy["episodes"]) == 9 and policy["timing"]["protocol_s"] == 3.5
+    assert policy["timing"]["decode_s"] == 0.02
+    assert metrics["conformer.policy.success_rate"] == policy["summary"]["success_rate"]
+    # jumping always falls with the policy, never kinematically
+    assert policy["summary"]["fail_fell"] > 0 and kinematic["summary"]["fail_fell"] == 0
+    assert len(policy["success_curve"]) == len(result["budgets_s"])
+    # the same seed gives the same episodes; first attempts are shared across strategies
+    run("naive", tmp_path / "again.json")
+    assert json.loads((tmp_path / "again.json").read_text()) == result
+    run("feedback_aware", tmp_path / "aware.json")
+    aware = json.loads((tmp_path / "aware.json").read_text())["runs"][0]["episodes"]
+    assert [e["attempts"][0]["trial_id"] for e in aware] == [
+        e["attempts"][0]["trial_id"] for e in policy["episodes"]]
+
+
+def test_closed_loop_summary_writes_the_table_markdown_and_curve(tmp_path):
+    folder, table, latency = _loop_inputs(tmp_path)
+    settings = ClosedLoopSettings(episodes_per_intent=2, budget_s=30.0)
+    paths = []
+    for subject in ("01", "02"):
+        paths.append(tmp_path / f"sub-{subject}.json")
+        closed_loop_episodes(settings, subject, "6", "naive", [folder], table, latency,
+                             lambda decoder, path: 0.02,
+                             {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 1.5}, MOTION_OF, 7,
+                             paths[-1])
+    out = tmp_path / "summary.tsv"
+    metrics = closed_loop_summary(paths, 30.0, out, tmp_path / "summary.md",
+                                  tmp_path / "curve.png")
+    written = pd.read_csv(out, sep="\t", dtype={"subject": str, "vocab": str})
+    assert list(written.columns) == list(SUMMARY_COLUMNS)
+    assert sorted(set(written["subject"])) == ["01", "02", "mean"]
+    assert set(metrics) == {"conformer.policy.naive.vocab6.success",
+                            "conformer.kinematic.naive.vocab6.success"}
+    assert (tmp_path / "summary.md").read_text().startswith("Success within 30 s")
+    assert (tmp_path / "curve.png").read_bytes()[:4] == b"\x89PNG"
+    assert read_summary_rows(out)[0]["subject"] in ("01", "02")
+
+
+def test_episodes_and_summary_load_neither_mujoco_nor_torch():
+    """`closedloop episodes` runs in the EEG env (no MuJoCo) and `summary` in the report env (no
+    torch): the command module and their libraries must not import them."""
+    import subprocess
+    import sys
+
+    code = ("import sys, e2h.closedloop.commands, e2h.closedloop.episodes, "
+            "e2h.closedloop.summary; print(','.join(sorted(m for m in ('torch', 'mujoco', "
+            "'stable_baselines3', 'gymnasium', 'mne') if m in sys.modules)))")
+    done = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                          timeout=120)
+    assert done.returncode == 0, done.stderr
+    assert done.stdout.strip() == ""
