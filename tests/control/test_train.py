@@ -239,3 +239,30 @@ def test_committed_release_matches_the_default_config_and_needs_its_obs_statisti
         shutil.copy2(release / name, copy / name)
     with pytest.raises(E2HInputError, match=r"manifest\.json: obs_normalized: .*obs_norm\.npz"):
         load_policy(copy, spec, env_settings, release=True)
+
+
+def test_feasible_and_evaluate_commands_write_their_tables_and_log(wave_clips, tmp_path,
+                                                                   mlflow_uri):
+    from e2h.tracking import find_runs
+
+    summary = tmp_path / "feasible_summary.tsv"
+    assert main(["control", "feasible-references", "--config-json", json.dumps(TINY),
+                 "--clips", *map(str, wave_clips), "--out-dir", str(tmp_path / "feasible"),
+                 "--summary", str(summary)]) == 0
+    assert summary.read_text().splitlines()[0].startswith("clip\tkeyword\tn_frames\tsurvived")
+    assert sorted(p.name for p in (tmp_path / "feasible").iterdir()) == sorted(
+        p.name for p in wave_clips)
+    run = find_runs(TINY, stage="feasible_references")[0]
+    assert run.data.params["passes"] == "2" and run.data.metrics["survival_fraction"] == 1.0
+    # without a policy folder: the open-loop baseline alone
+    assert main(["control", "evaluate", "--config-json", json.dumps(TINY), "--name", "multi",
+                 "--clips", *map(str, wave_clips), "--seen", "--out",
+                 str(tmp_path / "eval.json"), "--table", str(tmp_path / "eval.tsv")]) == 0
+    evaluation = json.loads((tmp_path / "eval.json").read_text())
+    assert {r["controller"] for r in evaluation["table"]} == {"open_loop"}
+    assert len(evaluation["episodes"]) == 2 * 2          # clips × control.eval.episodes
+    assert all(line.endswith("\tseen") for line in
+               (tmp_path / "eval.tsv").read_text().splitlines()[1:])
+    run = find_runs(TINY, stage="evaluate_policy")[0]
+    assert run.data.params["clips"] == "waving_00,clapping_00"
+    assert run.data.metrics["open_loop.all.fall_rate"] == 0.0

@@ -46,6 +46,7 @@ from torch import nn
 
 from e2h.control.rewards import style_reward
 from e2h.control.settings import AmpSettings
+from e2h.settings import as_dict
 
 
 class Discriminator(nn.Module):
@@ -196,7 +197,8 @@ class AMPPPO(PPO):
         super().__init__(policy, recorder, rollout_buffer_class=AMPRolloutBuffer,
                          rollout_buffer_kwargs={"amp_dim": expert.shape[1]}, **kwargs)
         torch.manual_seed(amp_seed)
-        self.amp_cfg = cfg
+        self.amp_settings = cfg
+        self.amp_cfg = as_dict(cfg)     # saved in policy.zip as plain data (the settings used)
         self.amp_rng = np.random.default_rng(amp_seed)
         self.expert = expert
         mean, std = feature_stats(expert)
@@ -213,12 +215,12 @@ class AMPPPO(PPO):
     def train(self) -> None:
         buf = self.rollout_buffer
         self.replay.add(buf.amp_obs.reshape(-1, buf.amp_dim))
-        steps = int(self.amp_cfg.epochs) * max(
-            1, (buf.buffer_size * buf.n_envs) // int(self.amp_cfg.batch_size))
+        steps = int(self.amp_settings.epochs) * max(
+            1, (buf.buffer_size * buf.n_envs) // int(self.amp_settings.batch_size))
         stats = train_discriminator(self.discriminator, self.disc_optimizer, self.expert,
                                     self.replay, steps=steps,
-                                    batch_size=int(self.amp_cfg.batch_size),
-                                    grad_penalty=float(self.amp_cfg.grad_penalty),
+                                    batch_size=int(self.amp_settings.batch_size),
+                                    grad_penalty=float(self.amp_settings.grad_penalty),
                                     rng=self.amp_rng)
         if buf.last_style is not None:
             stats["style_reward"] = float(buf.last_style.mean())
@@ -231,4 +233,4 @@ class AMPPPO(PPO):
     def _excluded_save_params(self) -> list[str]:
         return super()._excluded_save_params() + [
             "discriminator", "disc_optimizer", "replay", "expert", "amp_rng", "amp_history",
-            "rollout_buffer_class", "rollout_buffer_kwargs"]
+            "amp_settings", "rollout_buffer_class", "rollout_buffer_kwargs"]
