@@ -17,6 +17,7 @@ from collections.abc import Sequence
 from pathlib import Path
 
 from e2h.cli_args import add_config_argument
+from e2h.closedloop.episodes import closed_loop_episodes
 from e2h.closedloop.settings import ClosedLoopSettings
 from e2h.closedloop.summary import closed_loop_summary
 from e2h.control.clips import policies
@@ -116,7 +117,6 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     # heavy: torch and the decoders (the EEG env only)
     import torch
 
-    from e2h.closedloop.episodes import closed_loop_episodes
     from e2h.decode.train import as_feature_set, inference_seconds
 
     torch.set_num_threads(1)
