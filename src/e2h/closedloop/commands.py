@@ -22,6 +22,7 @@ from e2h.closedloop.settings import ClosedLoopSettings
 from e2h.closedloop.summary import closed_loop_summary
 from e2h.control.clips import policies
 from e2h.control.settings import ControlSettings
+from e2h.motion.settings import GenerateSettings
 from e2h.robot.spec import robot_spec_from_config
 from e2h.settings import from_config
 from e2h.tracking import RunKey, log_run
@@ -93,7 +94,6 @@ def _named_dirs(values: Sequence[str], flag: str) -> dict[str, Path]:
 def run_execute_motions(args: argparse.Namespace) -> int:
     # heavy: torch, MuJoCo, stable_baselines3 (the control env only)
     from e2h.closedloop.execute import execute_motions
-    from e2h.motion.generate import settings as generate_settings
 
     config = args.config
     control = from_config(ControlSettings, config)
@@ -106,7 +106,7 @@ def run_execute_motions(args: argparse.Namespace) -> int:
     metrics = execute_motions(
         args.clips, dirs, args.release, configured, control, robot_spec_from_config(config),
         closedloop.rollouts_per_clip, int(config["seed"]), args.judge, args.tokenizer, args.lm,
-        generate_settings(config, "generate"), args.out_dir, args.table, args.latency)
+        from_config(GenerateSettings, config), args.out_dir, args.table, args.latency)
     log_run(config, RunKey("execute_motions"), params={"policies": ",".join(sorted(dirs)),
                                                         "release": args.release},
             metrics=metrics, artifacts=[args.table, args.latency])

@@ -20,13 +20,15 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path
-from e2h.robot.model import RobotModel
+
+if TYPE_CHECKING:  # the clip itself needs no MuJoCo (stages without it read clips too)
+    from e2h.robot.model import RobotModel
 
 OPTIONAL_ARRAYS = ("qvel", "contacts", "targets", "keypoints")
 TEXT_FIELDS = ("keyword", "robot", "name", "source")
