@@ -27,13 +27,18 @@ def eegbci_root() -> Path:
 @pytest.fixture(scope="session")
 def synth_dataset(tmp_path_factory):
     """One tiny synthetic subject (two sessions) written as BIDS, with dataset files."""
+    from e2h.settings import from_config
     from e2h.synth.bids import synthesize_subject, write_dataset_files
+    from e2h.synth.settings import SynthEEGSettings
+    from e2h.vocabulary import VocabularySettings
 
     config = tiny_config(n_sessions=2, n_repetitions=6)
+    eeg = from_config(SynthEEGSettings, config)
+    vocabulary = from_config(VocabularySettings, config)
     root = tmp_path_factory.mktemp("synth") / "bids"
     truth_root = root / "derivatives" / "synth"
-    truth = synthesize_subject(config, "01", root, truth_root)
-    write_dataset_files(config, root, truth_root, ["01"])
+    truth = synthesize_subject(eeg, vocabulary, config["seed"], "01", root, truth_root)
+    write_dataset_files(eeg, vocabulary, root, truth_root, ["01"])
     return {"config": config, "root": root, "truth_root": truth_root, "truth": truth}
 
 

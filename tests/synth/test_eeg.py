@@ -12,10 +12,28 @@ import pytest
 from mne_bids import BIDSPath, read_raw_bids
 
 from e2h.eeg.dataset_report import line_peak_db
-from e2h.synth.bids import TASK, run_plan, synthesize_subject
-from e2h.synth.eeg import CLEAN_COMPONENTS, SynthEEGSpec, build_subject_model, render_run
-from e2h.synth.protocol import Protocol, schedule_run
+from e2h.settings import from_config
+from e2h.synth.bids import TASK, synthesize_subject
+from e2h.synth.eeg import CLEAN_COMPONENTS, SynthEEGSpec, rng_for
+from e2h.synth.plan import SCHEDULE_STREAM, run_plan
+from e2h.synth.protocol import schedule_run
+from e2h.synth.render import render_run
+from e2h.synth.settings import ProtocolSettings, SynthEEGSettings
+from e2h.synth.subject import build_subject_model
+from e2h.synth.truth import clean_truth_raw
+from e2h.vocabulary import VocabularySettings
 from e2h_testing import tiny_config
+
+
+def _spec(config) -> SynthEEGSpec:
+    return SynthEEGSpec.from_settings(from_config(SynthEEGSettings, config),
+                                      config["vocabulary"]["words"], config["seed"])
+
+
+def _synthesize(config, root):
+    return synthesize_subject(from_config(SynthEEGSettings, config),
+                              from_config(VocabularySettings, config), config["seed"], "01",
+                              root, root / "derivatives" / "synth")
 
 
 def _bids_path(root, session=1, run=1):
@@ -136,7 +154,7 @@ def test_events_follow_the_protocol(synth_dataset):
 
 def test_schedule_is_on_the_sample_grid():
     rng = np.random.default_rng(0)
-    events, duration = schedule_run(["a", "b", "c"], Protocol(), rng, with_baseline=True,
+    events, duration = schedule_run(["a", "b", "c"], ProtocolSettings(), rng, with_baseline=True,
                                     sfreq=250.0)
     samples = events["onset"].to_numpy() * 250.0
     np.testing.assert_allclose(samples, np.round(samples), atol=1e-6)
@@ -157,27 +175,27 @@ def test_same_seed_same_data_other_seed_other_data(tmp_path):
     for name, seed in (("a", 7), ("b", 7), ("c", 8)):
         cfg = dict(cfg, seed=seed)
         root = tmp_path / name
-        synthesize_subject(cfg, "01", root, root / "derivatives" / "synth")
+        _synthesize(cfg, root)
         digests.append(_digest(root / "sub-01"))
     assert digests[0] == digests[1]
     assert digests[0] != digests[2]
 
 
-def test_clean_copy_is_regenerable_from_the_seed(synth_dataset):
+def test_clean_copy_is_regenerable_from_the_seed(synth_dataset, tmp_path):
     config = synth_dataset["config"]
-    spec = SynthEEGSpec.from_config(config)
+    spec = _spec(config)
     model = build_subject_model(spec, "01", 1)
     session, run, keywords = run_plan(spec, 1)[0]
-    from e2h.synth.bids import _SCHEDULE_STREAM
-    from e2h.synth.eeg import rng_for
-
-    events, duration = schedule_run(keywords, Protocol.from_config(spec.protocol),
-                                    rng_for(spec.seed, 1, session, run, _SCHEDULE_STREAM),
+    events, duration = schedule_run(keywords, spec.protocol,
+                                    rng_for(spec.seed, 1, session, run, SCHEDULE_STREAM),
                                     with_baseline=True, sfreq=spec.sfreq)
     clean = render_run(model, events, duration, session, run, CLEAN_COMPONENTS).clean()
     saved = next(synth_dataset["truth_root"].rglob("*ses-01*desc-clean_eeg.fif"))
     stored = mne.io.read_raw_fif(saved, preload=True, verbose=False).get_data() * 1e6
     np.testing.assert_allclose(stored, clean, atol=1e-3, rtol=1e-5)
+    # clean_truth_raw regenerates the same numbers when the saved copy is absent
+    regenerated = clean_truth_raw(spec, "01", session, run, tmp_path).get_data() * 1e6
+    np.testing.assert_allclose(regenerated, clean, atol=1e-4, rtol=1e-6)
 
 
 def test_bad_channels_are_bad(synth_dataset):
@@ -222,15 +240,15 @@ def test_oracle_tracks_snr(tmp_path, snr_db, low, high):
     """The oracle reaches the ceiling at high SNR and falls to chance at very low SNR."""
     cfg = tiny_config(n_repetitions=6, save_clean=False,
                       signal={"snr_db_range": [snr_db, snr_db]})
-    truth = synthesize_subject(cfg, "01", tmp_path, tmp_path / "derivatives" / "synth")
+    truth = _synthesize(cfg, tmp_path)
     assert low <= truth["oracle"]["vocab6"]["top1"] <= high
     assert truth["oracle"]["vocab24"]["n_classes"] == 24
     assert truth["oracle"]["vocab6"]["n_classes"] == 6
 
 
 def test_subjects_differ_in_snr():
-    spec = SynthEEGSpec.from_config(tiny_config(n_channels=16))
+    spec = _spec(tiny_config(n_channels=16))
     snrs = {build_subject_model(spec, f"{i:02d}", i).snr_db for i in (1, 2, 3)}
     assert len(snrs) == 3
-    lo, hi = spec.signal["snr_db_range"]
+    lo, hi = spec.signal.snr_db_range
     assert all(lo <= s <= hi for s in snrs)

@@ -7,17 +7,28 @@ import pytest
 from scipy.spatial.transform import Rotation
 
 from e2h.config import load_config
-from e2h.formats.skeleton import ANKLE_HEIGHT_M, FOOT_JOINT_HEIGHT_M, JOINT_INDEX, SMPL_JOINTS
+from e2h.formats.skeleton import (
+    ANKLE_HEIGHT_M,
+    FOOT_JOINT_HEIGHT_M,
+    JOINT_INDEX,
+    SMPL_JOINTS,
+    forward_kinematics,
+)
 from e2h.motion.io import read_amass
+from e2h.settings import from_config
+from e2h.synth import motion_generators
+from e2h.synth.body import HUMAN_ROTATION_LIMITS_DEG
 from e2h.synth.motion import (
     GENERATORS,
-    HUMAN_ROTATION_LIMITS_DEG,
     Variation,
     clip_names,
+    library_keywords,
     make_clip,
     synthesize_library,
     variations,
 )
+from e2h.synth.settings import MotionSynthSettings
+from e2h.vocabulary import VocabularySettings
 
 WORDS = load_config()["vocabulary"]["words"]
 FLIGHT = {"running", "jumping", "skipping", "hopping"}
@@ -34,31 +45,28 @@ def clips():
 
 
 def test_every_vocabulary_word_has_a_generator_and_a_docstring_row():
-    import e2h.synth.motion as module
-
+    module = motion_generators
     assert set(WORDS) <= set(GENERATORS)
     for word in WORDS:
         assert f"| {word} |" in module.__doc__ or f"{word}:" in module.__doc__
 
 
 def test_library_is_deterministic_from_the_seed(tmp_path):
-    config = {"seed": 3, "vocabulary": {"words": WORDS},
-              "motion": {"synth": {"keywords": ["walking", "waving"], "variations_per_keyword": 2,
-                                   "duration_s": 1.0}}}
-    first = synthesize_library(config, tmp_path / "a")
-    second = synthesize_library(config, tmp_path / "b")
-    assert [p.name for p in first] == [f"{n}.npz" for n in clip_names(config)]
+    synth = MotionSynthSettings(keywords=("walking", "waving"), variations_per_keyword=2,
+                                duration_s=1.0)
+    vocabulary = VocabularySettings(words=tuple(WORDS), subset6=tuple(WORDS[:6]))
+    first = synthesize_library(synth, vocabulary, 3, tmp_path / "a")
+    second = synthesize_library(synth, vocabulary, 3, tmp_path / "b")
+    assert [p.name for p in first] == [f"{n}.npz" for n in clip_names(synth, vocabulary)]
     for a, b in zip(first, second, strict=True):
         np.testing.assert_array_equal(np.load(a)["poses"], np.load(b)["poses"])
-    other = synthesize_library(config | {"seed": 4}, tmp_path / "c")
+    other = synthesize_library(synth, vocabulary, 4, tmp_path / "c")
     assert not np.array_equal(np.load(first[1])["poses"], np.load(other[1])["poses"])
     clip = read_amass(first[0])
     assert clip.keyword == "walking" and clip.fps == 30.0
 
 
 def _joints(poses, trans):
-    from e2h.formats.skeleton import forward_kinematics
-
     return forward_kinematics(poses, trans)
 
 
@@ -126,3 +134,15 @@ def test_variations_differ_and_mirror_swaps_sides():
     assert np.ptp(mirrored[:, left, 1]) > 0.2
     fast = variations(1, 0, 3, 2.0)
     assert len({(v.speed, v.amplitude) for v in fast}) == 3
+
+
+def test_library_keywords_default_to_the_words_motions_and_the_schema_duration():
+    """Null keywords: the motions of the vocabulary's words (each once, in word order); the
+    validated config carries the schema's duration (3 s), which the settings mirror."""
+    vocabulary = VocabularySettings(words=("a", "b", "c"), subset6=("a", "b"),
+                                    motion={"a": "walking", "b": "waving", "c": "walking"})
+    assert library_keywords(MotionSynthSettings(), vocabulary) == ["walking", "waving"]
+    assert clip_names(MotionSynthSettings(variations_per_keyword=1), vocabulary) == [
+        "walking_00", "waving_00"]
+    default = from_config(MotionSynthSettings, load_config())
+    assert default.duration_s == MotionSynthSettings().duration_s == 3.0

@@ -5,13 +5,7 @@ Layout (``<root>`` = ``resources/synth_eeg``)::
     <root>/dataset_description.json, participants.tsv/.json, README          (dataset rule)
     <root>/sub-XX/ses-YY/eeg/sub-XX_ses-YY_task-silentspeech_run-ZZ_eeg.vhdr  (+ .vmrk/.eeg,
         channels.tsv, events.tsv/.json, eeg.json, electrodes.tsv, coordsystem.json)
-    <root>/derivatives/synth/sub-XX/
-        sub-XX_truth.json             SNR, bad channels, alpha peak, runs, trial counts, timings
-        sub-XX_patterns.npz           keyword topographies per band, band amplitudes, evoked
-                                      topographies and waveforms, artefact topographies
-        sub-XX_artefacts.tsv          every injected artefact: session, run, type, onset, ...
-        sub-XX_oracle.json            oracle top-1/top-3 for the full vocabulary and the subset
-        ses-YY/sub-XX_ses-YY_task-silentspeech_run-ZZ_desc-clean_eeg.fif   (if save_clean)
+    <root>/derivatives/synth/sub-XX/   the ground truth (:mod:`e2h.synth.truth`)
 """
 
 from __future__ import annotations
@@ -22,31 +16,31 @@ import os
 import shutil
 import tempfile
 import time
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
 from typing import Any
 
+import mne
 import numpy as np
 import pandas as pd
+from mne_bids import BIDSPath, write_raw_bids
 
 from e2h.io_utils import atomic_path, honour_umask, write_json
 from e2h.paths import SYNTH_TASK
-from e2h.synth.eeg import (
-    CLEAN_COMPONENTS,
-    SubjectModel,
-    SynthEEGSpec,
-    build_subject_model,
-    render_run,
-    rng_for,
-)
+from e2h.settings import as_dict
+from e2h.synth.eeg import SubjectModel, SynthEEGSpec, rng_for
 from e2h.synth.oracle import OracleFeatures, cross_validated_accuracy
-from e2h.synth.protocol import Protocol, assign_trials_to_runs, schedule_run
+from e2h.synth.plan import BADCHAN_STREAM, run_plan, schedule, subject_index
+from e2h.synth.render import render_run
+from e2h.synth.settings import SynthEEGSettings
+from e2h.synth.subject import build_subject_model, measurement_info
+from e2h.synth.truth import clean_fif_path, write_truth
+from e2h.vocabulary import VocabularySettings
 
 log = logging.getLogger(__name__)
 
 TASK = SYNTH_TASK
-_ORDER_STREAM, _SCHEDULE_STREAM, _BADCHAN_STREAM = 2, 90, 91
 _EPOCH = datetime(2026, 1, 5, 9, 0, tzinfo=UTC)
 
 EVENT_COLUMN_DESCRIPTIONS = {
@@ -56,43 +50,10 @@ EVENT_COLUMN_DESCRIPTIONS = {
 }
 
 
-def subject_index(subject: str) -> int:
-    return int(subject)
-
-
-def run_plan(spec: SynthEEGSpec, index: int) -> list[tuple[int, int, list[str]]]:
-    """(session, run, keyword sequence) for every run of a subject, 1-based."""
-    n_runs = spec.n_sessions * spec.runs_per_session
-    order = assign_trials_to_runs(spec.keywords, spec.n_repetitions, n_runs,
-                                  rng_for(spec.seed, index, _ORDER_STREAM))
-    return [(1 + i // spec.runs_per_session, 1 + i % spec.runs_per_session, order[i])
-            for i in range(n_runs)]
-
-
-def _info(model: SubjectModel):
-    """MNE Info of the subject's recording: BioSemi montage, sampling rate, mains frequency."""
-    import mne
-
-    info = mne.create_info(model.ch_names, model.spec.sfreq, "eeg")
-    info.set_montage(mne.channels.make_standard_montage(f"biosemi{model.spec.n_channels}"))
-    info["line_freq"] = model.spec.line_freq
-    return info
-
-
-def _schedule(spec: SynthEEGSpec, protocol: Protocol, index: int, session: int, run: int,
-              keywords: list[str], first_trial: int) -> tuple[pd.DataFrame, float]:
-    """The events and duration of one run (the same draw wherever it is needed)."""
-    return schedule_run(keywords, protocol,
-                        rng_for(spec.seed, index, session, run, _SCHEDULE_STREAM),
-                        with_baseline=(run == 1), first_trial_index=first_trial,
-                        sfreq=spec.sfreq)
-
-
-def _make_raw(model: SubjectModel, data_uv: np.ndarray, events: pd.DataFrame, session: int):
-    import mne
-
-    info = _info(model)
-    raw = mne.io.RawArray(data_uv.astype(np.float64) * 1e-6, info, verbose=False)
+def _make_raw(model: SubjectModel, data_uv: np.ndarray, events: pd.DataFrame,
+              session: int) -> mne.io.RawArray:
+    raw = mne.io.RawArray(data_uv.astype(np.float64) * 1e-6, measurement_info(model),
+                          verbose=False)
     raw.set_meas_date(_EPOCH + timedelta(days=7 * (session - 1) + model.index))
     extras = [
         {"trial_index": int(row.trial_index),
@@ -105,9 +66,8 @@ def _make_raw(model: SubjectModel, data_uv: np.ndarray, events: pd.DataFrame, se
     return raw
 
 
-def _write_bids_run(raw, root: Path, subject: str, session: int, run: int, fmt: str) -> Path:
-    from mne_bids import BIDSPath, write_raw_bids
-
+def _write_bids_run(raw: mne.io.RawArray, root: Path, subject: str, session: int, run: int,
+                    fmt: str) -> Path:
     bids_path = BIDSPath(subject=subject, session=f"{session:02d}", task=TASK, run=f"{run:02d}",
                          datatype="eeg", root=root)
     write_raw_bids(raw, bids_path, format=fmt, allow_preload=True, overwrite=True,
@@ -126,10 +86,8 @@ def _write_bids_run(raw, root: Path, subject: str, session: int, run: int, fmt: 
 
 
 def _write_clean_fif(clean_uv: np.ndarray, model: SubjectModel, path: Path) -> None:
-    import mne
-
-    info = _info(model)
-    raw = mne.io.RawArray(clean_uv.astype(np.float64) * 1e-6, info, verbose=False)
+    raw = mne.io.RawArray(clean_uv.astype(np.float64) * 1e-6, measurement_info(model),
+                          verbose=False)
     path.parent.mkdir(parents=True, exist_ok=True)
     raw.save(path, fmt="single", overwrite=True, verbose=False)
 
@@ -141,21 +99,23 @@ def _replace_dir(src: Path, dst: Path) -> None:
     os.replace(src, dst)
 
 
-def synthesize_subject(
-    config: Mapping[str, Any], subject: str, bids_root: Path, truth_root: Path
-) -> dict[str, Any]:
+def folder_mb(folder: Path) -> float:
+    """Total size of the files under ``folder``, MB."""
+    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()) / 2**20
+
+
+def synthesize_subject(eeg: SynthEEGSettings, vocabulary: VocabularySettings, seed: int,
+                       subject: str, bids_root: Path, truth_root: Path) -> dict[str, Any]:
     """Generate one subject: BIDS files under ``bids_root/sub-XX`` and ground truth under
     ``truth_root/sub-XX``. Both appear only when complete (staged in a temporary folder).
 
     Returns the truth summary (also written as ``sub-XX_truth.json``).
     """
-    eeg_cfg = config["synth"]["eeg"]
-    spec = SynthEEGSpec.from_config(config)
-    protocol = Protocol.from_config(eeg_cfg["protocol"])
+    spec = SynthEEGSpec.from_settings(eeg, vocabulary.words, seed)
     index = subject_index(subject)
     started = time.perf_counter()
     model = build_subject_model(spec, subject, index)
-    subset = [spec.keywords.index(k) for k in config["vocabulary"]["subset6"]]
+    subset = [spec.keywords.index(k) for k in vocabulary.subset6]
 
     bids_root.mkdir(parents=True, exist_ok=True)
     truth_root.mkdir(parents=True, exist_ok=True)
@@ -166,8 +126,7 @@ def synthesize_subject(
         oracle: OracleFeatures | None = None
         first_trial = 0
         for session, run, keywords in run_plan(spec, index):
-            events, duration = _schedule(spec, protocol, index, session, run, keywords,
-                                         first_trial)
+            events, duration = schedule(spec, index, session, run, keywords, first_trial)
             first_trial += len(keywords)
             rendered = render_run(model, events, duration, session, run)
             if oracle is None:
@@ -176,15 +135,13 @@ def synthesize_subject(
             features.append(oracle.transform(clean, rendered.windows))
             labels.append(rendered.windows[:, 2])
             data = rendered.recorded(model, rng_for(spec.seed, index, session, run,
-                                                    _BADCHAN_STREAM))
+                                                    BADCHAN_STREAM))
             records, rendered = rendered.artefacts, None
             raw_path = _write_bids_run(_make_raw(model, data, events, session), stage_bids,
-                                       subject, session, run, eeg_cfg["format"])
+                                       subject, session, run, eeg.format)
             del data
-            stem = f"sub-{subject}_ses-{session:02d}_task-{TASK}_run-{run:02d}"
-            if eeg_cfg["save_clean"]:
-                _write_clean_fif(clean, model, stage_truth / f"ses-{session:02d}"
-                                 / f"{stem}_desc-clean_eeg.fif")
+            if eeg.save_clean:
+                _write_clean_fif(clean, model, clean_fif_path(stage_truth, subject, session, run))
             del clean
             artefacts += [{"session": session, "run": run, **rec} for rec in records]
             runs.append({"session": session, "run": run, "duration_s": duration,
@@ -194,25 +151,25 @@ def synthesize_subject(
                      duration, len(keywords))
 
         X, y = np.concatenate(features), np.concatenate(labels)
-        seed = spec.seed + index
+        oracle_seed = spec.seed + index
         in_subset = np.isin(y, subset)
         oracle_acc = {
-            "vocab24": cross_validated_accuracy(X, y, eeg_cfg["oracle_folds"], seed),
+            "vocab24": cross_validated_accuracy(X, y, eeg.oracle_folds, oracle_seed),
             "vocab6": cross_validated_accuracy(X[in_subset][:, oracle.columns_for(subset)],
-                                               y[in_subset], eeg_cfg["oracle_folds"], seed),
+                                               y[in_subset], eeg.oracle_folds, oracle_seed),
         }
         truth = model.truth_summary() | {
             "seed": spec.seed,
             "sfreq": spec.sfreq,
             "n_channels": spec.n_channels,
             "line_freq": spec.line_freq,
-            "protocol": dict(eeg_cfg["protocol"]),
+            "protocol": as_dict(eeg.protocol),
             "runs": runs,
             "n_trials": int(len(y)),
             "oracle": oracle_acc,
             "generation_s": round(time.perf_counter() - started, 2),
         }
-        _write_truth(stage_truth, subject, model, truth, artefacts)
+        write_truth(stage_truth, subject, model, truth, artefacts)
         _replace_dir(stage_bids / f"sub-{subject}", bids_root / f"sub-{subject}")
         honour_umask(stage_truth, is_dir=True)  # mkdtemp made it private (0700)
         _replace_dir(stage_truth, truth_root / f"sub-{subject}")
@@ -222,28 +179,9 @@ def synthesize_subject(
     return truth
 
 
-def _write_truth(folder: Path, subject: str, model: SubjectModel, truth: dict,
-                 artefacts: list[dict]) -> None:
-    prefix = folder / f"sub-{subject}"
-    np.savez_compressed(
-        f"{prefix}_patterns.npz",
-        keywords=np.array(model.keywords), ch_names=np.array(model.ch_names),
-        ch_pos=model.ch_pos, bands_hz=model.spec.bands, band_topographies=model.band_topos,
-        band_amplitudes=model.band_amps, evoked_topographies=model.evoked_topos,
-        evoked_waveforms=model.evoked_waveforms, signal_gain_uv=model.signal_gain_uv,
-        **{f"artefact_topography_{k}": v for k, v in model.artefact_topos.items()},
-    )
-    columns = ["session", "run", "type", "onset", "duration", "amplitude_uv", "count"]
-    pd.DataFrame(artefacts).reindex(columns=columns).to_csv(f"{prefix}_artefacts.tsv", sep="\t",
-                                                            index=False, na_rep="n/a")
-    write_json(f"{prefix}_oracle.json", truth["oracle"])
-    write_json(f"{prefix}_truth.json", truth)
-
-
-def write_dataset_files(config: Mapping[str, Any], bids_root: Path, truth_root: Path,
-                        subjects: Sequence[str]) -> pd.DataFrame:
+def write_dataset_files(eeg: SynthEEGSettings, vocabulary: VocabularySettings, bids_root: Path,
+                        truth_root: Path, subjects: Sequence[str]) -> pd.DataFrame:
     """Dataset-level BIDS files and the oracle table; returns the oracle table."""
-    eeg_cfg = config["synth"]["eeg"]
     description = {
         "Name": "E2H synthetic silent-speech EEG",
         "BIDSVersion": "1.9.0",
@@ -270,10 +208,10 @@ def write_dataset_files(config: Mapping[str, Any], bids_root: Path, truth_root: 
     with atomic_path(bids_root / "README") as tmp:
         tmp.write_text(
             "E2H synthetic silent-speech EEG\n\n"
-            f"{len(subjects)} subjects x {eeg_cfg['n_sessions']} sessions x "
-            f"{eeg_cfg['runs_per_session']} runs, {eeg_cfg['n_channels']} channels (BioSemi "
-            f"montage) at {eeg_cfg['sfreq']} Hz, mains {eeg_cfg['line_freq']} Hz, "
-            f"{len(config['vocabulary']['words'])} keywords x {eeg_cfg['n_repetitions']} cues.\n"
+            f"{len(subjects)} subjects x {eeg.n_sessions} sessions x "
+            f"{eeg.runs_per_session} runs, {eeg.n_channels} channels (BioSemi "
+            f"montage) at {eeg.sfreq} Hz, mains {eeg.line_freq} Hz, "
+            f"{len(vocabulary.words)} keywords x {eeg.n_repetitions} cues.\n"
             "Ground truth (patterns, artefacts, oracle accuracy) in derivatives/synth.\n")
     write_json(truth_root / "dataset_description.json", {
         "Name": "E2H synthetic ground truth", "BIDSVersion": "1.9.0", "DatasetType": "derivative",
@@ -289,29 +227,3 @@ def write_dataset_files(config: Mapping[str, Any], bids_root: Path, truth_root: 
     with atomic_path(truth_root / "oracle_accuracy.tsv") as tmp:
         table.to_csv(tmp, sep="\t", index=False, float_format="%.4f")
     return table
-
-
-def clean_truth_raw(config: Mapping[str, Any], subject: str, session: int, run: int,
-                    truth_dir: Path):
-    """The artefact-free copy of one run as an MNE Raw (volts): the saved
-    ``*_desc-clean_eeg.fif`` when present, else regenerated from the seed (same numbers)."""
-    import mne
-
-    stem = f"sub-{subject}_ses-{session:02d}_task-{TASK}_run-{run:02d}"
-    saved = truth_dir / f"ses-{session:02d}" / f"{stem}_desc-clean_eeg.fif"
-    if saved.is_file():
-        return mne.io.read_raw_fif(saved, preload=True, verbose=False)
-    spec = SynthEEGSpec.from_config(config)
-    index = subject_index(subject)
-    model = build_subject_model(spec, subject, index)
-    first_trial = 0
-    for s, r, keywords in run_plan(spec, index):
-        if (s, r) == (session, run):
-            break
-        first_trial += len(keywords)
-    else:
-        raise ValueError(f"sub-{subject} has no session {session} run {run}")
-    events, duration = _schedule(spec, Protocol.from_config(config["synth"]["eeg"]["protocol"]),
-                                 index, session, run, keywords, first_trial)
-    clean = render_run(model, events, duration, session, run, CLEAN_COMPONENTS).clean()
-    return mne.io.RawArray(clean.astype(np.float64) * 1e-6, _info(model), verbose=False)

@@ -23,6 +23,9 @@ from dataclasses import dataclass
 import numpy as np
 import scipy.fft as sfft
 from scipy.signal import butter, sosfiltfilt
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+from sklearn.model_selection import StratifiedKFold
+from sklearn.preprocessing import StandardScaler
 
 from e2h.scoring import top_k_accuracy
 from e2h.synth.eeg import SubjectModel
@@ -101,10 +104,6 @@ def cross_validated_accuracy(
     features: np.ndarray, labels: np.ndarray, n_folds: int, seed: int
 ) -> dict[str, float]:
     """Shrinkage-LDA top-1/top-3 accuracy over stratified folds (held-out predictions only)."""
-    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
-    from sklearn.model_selection import StratifiedKFold
-    from sklearn.preprocessing import StandardScaler
-
     classes, y = np.unique(labels, return_inverse=True)
     n_folds = min(n_folds, int(np.bincount(y).min()))
     if n_folds < 3:  # too few trials per class to hold any out and still fit the LDA

@@ -12,39 +12,14 @@ lasts ``speech_s`` (also written as ``speech_onset`` / ``speech_duration`` colum
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
-from typing import Any
+from collections.abc import Sequence
 
 import numpy as np
 import pandas as pd
 
+from e2h.synth.settings import ProtocolSettings
+
 END_PADDING_S = 2.0
-
-
-@dataclass(frozen=True)
-class Protocol:
-    """Trial timing in seconds."""
-
-    baseline_s: float = 10.0
-    fixation_s: float = 1.5
-    cue_s: float = 0.5
-    speech_s: float = 1.5
-    iti_s: tuple[float, float] = (0.5, 1.0)
-
-    @classmethod
-    def from_config(cls, cfg: Mapping[str, Any]) -> Protocol:
-        return cls(
-            baseline_s=float(cfg["baseline_s"]),
-            fixation_s=float(cfg["fixation_s"]),
-            cue_s=float(cfg["cue_s"]),
-            speech_s=float(cfg["speech_s"]),
-            iti_s=(float(cfg["iti_s"][0]), float(cfg["iti_s"][1])),
-        )
-
-    @property
-    def mean_trial_s(self) -> float:
-        return self.fixation_s + self.cue_s + self.speech_s + sum(self.iti_s) / 2
 
 
 def assign_trials_to_runs(
@@ -66,7 +41,7 @@ def assign_trials_to_runs(
 
 def schedule_run(
     trial_keywords: Sequence[str],
-    protocol: Protocol,
+    protocol: ProtocolSettings,
     rng: np.random.Generator,
     with_baseline: bool,
     first_trial_index: int = 0,
@@ -80,19 +55,22 @@ def schedule_run(
     Columns: onset, duration (s), trial_type, trial_index (-1 for non-cue rows),
     speech_onset, speech_duration (s; NaN for non-cue rows).
     """
+    baseline_s, fixation_s = float(protocol.baseline_s), float(protocol.fixation_s)
+    cue_s, speech_s = float(protocol.cue_s), float(protocol.speech_s)
+    iti_s = (float(protocol.iti_s[0]), float(protocol.iti_s[1]))
     rows = []
     t = 0.0
-    if with_baseline and protocol.baseline_s > 0:
-        rows.append(("baseline", t, protocol.baseline_s, -1, np.nan, np.nan))
-        t += protocol.baseline_s
+    if with_baseline and baseline_s > 0:
+        rows.append(("baseline", t, baseline_s, -1, np.nan, np.nan))
+        t += baseline_s
     t += 1.0  # settle before the first fixation
     for offset, keyword in enumerate(trial_keywords):
-        rows.append(("fixation", t, protocol.fixation_s, -1, np.nan, np.nan))
-        cue_onset = t + protocol.fixation_s
-        speech_onset = cue_onset + protocol.cue_s
-        rows.append((keyword, cue_onset, protocol.cue_s, first_trial_index + offset,
-                     speech_onset, protocol.speech_s))
-        t = speech_onset + protocol.speech_s + rng.uniform(*protocol.iti_s)
+        rows.append(("fixation", t, fixation_s, -1, np.nan, np.nan))
+        cue_onset = t + fixation_s
+        speech_onset = cue_onset + cue_s
+        rows.append((keyword, cue_onset, cue_s, first_trial_index + offset,
+                     speech_onset, speech_s))
+        t = speech_onset + speech_s + rng.uniform(*iti_s)
         if sfreq:
             t = round(t * sfreq) / sfreq
     events = pd.DataFrame(rows, columns=["trial_type", "onset", "duration", "trial_index",

@@ -18,12 +18,6 @@ class ProtocolSettings:
     speech_s: float = 1.5
     iti_s: tuple[float, float] = (0.5, 1.0)
 
-    @property
-    def mean_trial_s(self) -> float:
-        """Fixation + cue + speech + the mean inter-trial interval, s."""
-        return float(self.fixation_s) + float(self.cue_s) + float(self.speech_s) + sum(
-            float(x) for x in self.iti_s) / 2
-
 
 @dataclass(frozen=True, kw_only=True)
 class BackgroundSettings:
