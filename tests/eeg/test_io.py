@@ -5,9 +5,11 @@ from __future__ import annotations
 import shutil
 
 import numpy as np
+import pandas as pd
 import pytest
 
 from e2h.eeg.io import (
+    find_recording,
     find_recordings,
     keyword_events,
     list_subjects,
@@ -15,13 +17,14 @@ from e2h.eeg.io import (
     read_events,
     read_recording,
 )
+from e2h.eeg.settings import EEGSettings
 from e2h.errors import E2HInputError
 
-EEGBCI_CONFIG = {
-    "montage": None,
-    "keyword_map": {"left_fist": "left_fist", "right_fist": "right_fist"},
-    "normalize_channel_names": True,
-}
+EEGBCI_CONFIG = EEGSettings(
+    montage=None,
+    keyword_map={"left_fist": "left_fist", "right_fist": "right_fist"},
+    normalize_channel_names=True,
+)
 EEGBCI_VOCAB = ["left_fist", "right_fist", "rest"]
 
 
@@ -68,7 +71,7 @@ def test_missing_events_tsv_names_the_file(synth_dataset, tmp_path):
     events = path.copy().update(suffix="events", extension=".tsv")
     events.fpath.unlink()
     with pytest.raises(E2HInputError) as err:
-        read_recording(path, {}, synth_dataset["config"]["vocabulary"]["words"])
+        read_recording(path, EEGSettings(), synth_dataset["config"]["vocabulary"]["words"])
     assert err.value.path == events.fpath and err.value.field == "events.tsv"
     assert "missing" in str(err.value)
 
@@ -88,8 +91,6 @@ def test_malformed_events_tsv(synth_dataset, tmp_path):
 
 
 def test_keyword_map_errors(tmp_path):
-    import pandas as pd
-
     events = pd.DataFrame({"onset": [1.0, 2.0], "duration": [0.5, 0.5],
                            "trial_type": ["rest", "rest"]})
     with pytest.raises(E2HInputError) as err:
@@ -106,3 +107,11 @@ def test_not_a_bids_root(tmp_path):
     assert err.value.field == "dataset_description"
     with pytest.raises(E2HInputError):
         list_subjects(tmp_path / "nope")
+
+
+def test_find_recording_by_label(synth_dataset):
+    path = find_recording(synth_dataset["root"], "01", "ses-02_task-silentspeech_run-01")
+    assert path.session == "02" and path.run == "01"
+    with pytest.raises(E2HInputError) as err:
+        find_recording(synth_dataset["root"], "01", "ses-09_task-silentspeech_run-01")
+    assert err.value.field == "recording" and "ses-09" in str(err.value)

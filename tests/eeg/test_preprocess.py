@@ -2,8 +2,12 @@
 
 from __future__ import annotations
 
+import json
 import logging
 import shutil
+import subprocess
+import sys
+from pathlib import Path
 
 import mne
 import numpy as np
@@ -11,11 +15,27 @@ import pandas as pd
 import pytest
 
 from e2h.eeg.bad_channels import find_bad_channels
-from e2h.eeg.ica import apply_ica, fit_ica, label_table
-from e2h.eeg.io import find_recordings, keyword_events
+from e2h.eeg.clean import clean_subject
+from e2h.eeg.ica import fit_ica, label_table
+from e2h.eeg.io import find_recordings, keyword_events, read_recording, recording_label
 from e2h.eeg.line_noise import line_power_db, remove_line_noise
-from e2h.eeg.preprocess import _drop_unplaced, _handle_nans, preprocess_recording, save_preprocessed
+from e2h.eeg.preprocess import _drop_unplaced, _handle_nans, preprocess_recording, preprocess_run
+from e2h.eeg.settings import EEGSettings, ICASettings, PreprocessSettings, ReportSettings
+from e2h.eeg.validate import run_metrics, source_matches, validate_subject, validation_table
 from e2h.errors import E2HInputError
+from e2h.reporting import read_fragment
+from e2h.settings import from_config
+from e2h.synth.eeg import SynthEEGSpec
+from e2h.synth.settings import SynthEEGSettings
+from e2h.synth.truth import clean_truth_raw
+
+
+def _settings(config):
+    """(eeg, preprocess, words, synthetic spec) of a validated config."""
+    spec = SynthEEGSpec.from_settings(from_config(SynthEEGSettings, config),
+                                      config["vocabulary"]["words"], config["seed"])
+    return (from_config(EEGSettings, config), from_config(PreprocessSettings, config),
+            config["vocabulary"]["words"], spec)
 
 
 def _noisy_sines(sfreq=250.0, seconds=120.0, n_ch=8, seed=0):
@@ -46,13 +66,11 @@ def test_line_noise_matches_mne_spectrum_fit_away_from_edges():
 
 
 def test_bad_channels_found_on_synthetic(synth_dataset):
-    from e2h.eeg.io import read_recording
-
     path = find_recordings(synth_dataset["root"], "01")[0]
-    rec = read_recording(path, {}, synth_dataset["config"]["vocabulary"]["words"])
+    rec = read_recording(path, EEGSettings(), synth_dataset["config"]["vocabulary"]["words"])
     raw = rec.raw.load_data(verbose=False)
     positions = np.array([ch["loc"][:3] for ch in raw.info["chs"]])
-    cfg = synth_dataset["config"]["preprocess"]["bad_channels"]
+    cfg = from_config(PreprocessSettings, synth_dataset["config"]).bad_channels
     report = find_bad_channels(raw.get_data(), raw.info["sfreq"], raw.ch_names, positions, cfg)
     truth = {b["name"]: b["kind"] for b in synth_dataset["truth"]["bad_channels"]}
     assert set(truth) <= set(report.bads)
@@ -63,20 +81,18 @@ def test_bad_channels_found_on_synthetic(synth_dataset):
 
 @pytest.fixture(scope="module")
 def cleaned_subject(synth_dataset, tmp_path_factory):
-    out = tmp_path_factory.mktemp("prep")
-    config = synth_dataset["config"]
-    fifs, events = [], []
+    """The subject preprocessed run by run and cleaned, as the eeg rules do."""
+    prep, out = tmp_path_factory.mktemp("prep"), tmp_path_factory.mktemp("clean")
+    eeg, preprocess, words, _ = _settings(synth_dataset["config"])
+    fifs = []
     for path in find_recordings(synth_dataset["root"], "01"):
-        run = preprocess_recording(path, config)
-        label = run.summary["recording"]
-        fif, tsv = out / f"{label}_proc-prep_raw.fif", out / f"{label}_proc-prep_events.tsv"
-        save_preprocessed(run, fif, tsv)
-        fifs.append(fif)
-        events.append(tsv)
-    fitted = fit_ica(fifs, config["preprocess"]["ica"], seed=1)
-    applied = apply_ica(fifs, events, fitted.ica, (0.5, 50.0), out / "sub-01_clean_raw.fif",
-                        out / "sub-01_clean_events.tsv")
-    return {"out": out, "fitted": fitted, "applied": applied, "fifs": fifs}
+        stem = prep / f"sub-01_{recording_label(path)}_proc-prep"
+        preprocess_run(synth_dataset["root"], "01", recording_label(path), eeg, preprocess,
+                       words, Path(f"{stem}_raw.fif"), Path(f"{stem}_events.tsv"),
+                       Path(f"{stem}_summary.json"))
+        fifs.append(Path(f"{stem}_raw.fif"))
+    done = clean_subject("01", fifs, out, preprocess, ReportSettings(), seed=1)
+    return {"out": out, "fitted": done.fitted, "applied": done.summary, "fifs": fifs}
 
 
 def test_clean_outputs_follow_the_contract(cleaned_subject, synth_dataset):
@@ -93,25 +109,31 @@ def test_clean_outputs_follow_the_contract(cleaned_subject, synth_dataset):
     assert list(labels.columns[:7]) == ["brain", "muscle artifact", "eye blink", "heart beat",
                                         "line noise", "channel noise", "other"]
     np.testing.assert_allclose(labels.iloc[:, :7].sum(axis=1), 1.0, atol=1e-3)
+    saved = pd.read_csv(out / "ica_labels.tsv", sep="\t", index_col="component")
+    assert saved["excluded"].tolist() == labels["excluded"].tolist()
+    assert mne.preprocessing.read_ica(out / "ica.fif", verbose=False).exclude == \
+        cleaned_subject["fitted"].ica.exclude
+    summary = json.loads((out / "preprocess_summary.json").read_text())
+    assert set(summary["bad_channels"]) == {"ses-01_task-silentspeech_run-01",
+                                            "ses-02_task-silentspeech_run-01"}
+    fragment = read_fragment(out / "report")
+    assert fragment["title"] == "Preprocessing"
 
 
 def test_cleaning_beats_raw_against_the_truth(cleaned_subject, synth_dataset):
-    from e2h.eeg.io import read_recording
-    from e2h.eeg.validate import run_metrics, source_matches
-    from e2h.synth.bids import clean_truth_raw
-
     config = synth_dataset["config"]
+    spec = _settings(config)[3]
     truth_dir = synth_dataset["truth_root"] / "sub-01"
     artefacts = pd.read_csv(truth_dir / "sub-01_artefacts.tsv", sep="\t", na_values="n/a")
     patterns = np.load(truth_dir / "sub-01_patterns.npz")
     good = [n for n in patterns["ch_names"]
             if n not in {b["name"] for b in synth_dataset["truth"]["bad_channels"]}]
     path = find_recordings(synth_dataset["root"], "01")[0]
-    rec = read_recording(path, {}, config["vocabulary"]["words"])
+    rec = read_recording(path, EEGSettings(), config["vocabulary"]["words"])
     raw = rec.raw.load_data(verbose=False)
     clean = mne.io.read_raw_fif(cleaned_subject["out"] / "sub-01_clean_raw.fif", verbose=False)
     cleaned = clean.get_data(start=0, stop=raw.n_times, picks=raw.ch_names) * 1e6
-    metrics = run_metrics(raw, cleaned, clean_truth_raw(config, "01", 1, 1, truth_dir),
+    metrics = run_metrics(raw, cleaned, clean_truth_raw(spec, "01", 1, 1, truth_dir),
                           artefacts[(artefacts.session == 1) & (artefacts.run == 1)], good,
                           50.0, (0.5, 50.0))
     assert metrics["line_db_before"] - metrics["line_db_after"] >= 20
@@ -125,13 +147,29 @@ def test_cleaning_beats_raw_against_the_truth(cleaned_subject, synth_dataset):
     assert matches["blink"]["found"] and matches["blink"]["label"] == "eye blink"
 
 
-def test_regenerated_truth_equals_saved(synth_dataset):
-    from e2h.synth.bids import clean_truth_raw
+def test_validate_subject_writes_the_result_and_the_table(cleaned_subject, synth_dataset,
+                                                          tmp_path):
+    eeg, preprocess, _, spec = _settings(synth_dataset["config"])
+    result = validate_subject("01", synth_dataset["root"], synth_dataset["truth_root"] / "sub-01",
+                              cleaned_subject["out"], eeg, preprocess, spec,
+                              tmp_path / "validation.json", tmp_path / "fragment")
+    summary = result["summary"]
+    assert summary["subject"] == "01" and len(result["runs"]) == 2
+    assert summary["line_reduction_db"] >= 20 and summary["corr_after"] > summary["corr_before"]
+    assert summary["sources_total"] == 5 and summary["sources_found"] >= 1
+    assert json.loads((tmp_path / "validation.json").read_text())["summary"] == summary
+    assert read_fragment(tmp_path / "fragment")["title"] == "Preprocessing vs ground truth"
+    table = validation_table([tmp_path / "validation.json"], tmp_path / "table.tsv")
+    assert list(table.columns[:3]) == ["subject", "line_db_before", "line_db_after"]
+    assert pd.read_csv(tmp_path / "table.tsv", sep="\t").shape == table.shape
 
+
+def test_regenerated_truth_equals_saved(synth_dataset):
+    spec = _settings(synth_dataset["config"])[3]
     truth_dir = synth_dataset["truth_root"] / "sub-01"
-    saved = clean_truth_raw(synth_dataset["config"], "01", 2, 1, truth_dir).get_data()
+    saved = clean_truth_raw(spec, "01", 2, 1, truth_dir).get_data()
     moved = truth_dir.parent / "elsewhere"
-    regenerated = clean_truth_raw(synth_dataset["config"], "01", 2, 1, moved).get_data()
+    regenerated = clean_truth_raw(spec, "01", 2, 1, moved).get_data()
     np.testing.assert_allclose(regenerated, saved, atol=2e-9)
 
 
@@ -161,7 +199,7 @@ def test_truncated_data_file(synth_dataset, tmp_path):
     with open(data, "r+b") as handle:
         handle.truncate(size // 3 - (size // 3) % (4 * 32))
     with pytest.raises(E2HInputError) as err:
-        preprocess_recording(path, synth_dataset["config"])
+        preprocess_recording(path, *_settings(synth_dataset["config"])[:3])
     assert err.value.field == "events.tsv onset" and "truncated" in str(err.value)
 
 
@@ -171,7 +209,7 @@ def test_corrupt_header(synth_dataset, tmp_path):
     Path_ = type(path.fpath)
     Path_(path.fpath).write_text("this is not a BrainVision header\n")
     with pytest.raises(E2HInputError) as err:
-        preprocess_recording(path, synth_dataset["config"])
+        preprocess_recording(path, *_settings(synth_dataset["config"])[:3])
     assert err.value.field == "data" and err.value.path == path.fpath
 
 
@@ -217,19 +255,14 @@ def test_different_sampling_rates_across_runs(tmp_path):
         path = tmp_path / f"run{i}_proc-prep_raw.fif"
         raw.save(path, verbose=False)
         paths.append(path)
-    cfg = {"l_freq": 1.0, "h_freq": 100.0, "max_fit_s": 100, "fit_sfreq": None}
+    cfg = ICASettings(max_fit_s=100, fit_sfreq=None, n_components=2, max_iter=10,
+                      fit_max_samples=10000, reject_classes=("eye blink",))
     with pytest.raises(E2HInputError) as err:
-        fit_ica(paths, cfg | {"n_components": 2, "method": "picard", "max_iter": 10,
-                              "fit_max_samples": 10000,
-                              "reject_classes": ["eye blink"], "reject_threshold": 0.9}, 0)
+        fit_ica(paths, cfg, 0)
     assert err.value.field == "sfreq" and "run1" in str(err.value.path)
 
 
 def test_no_half_written_outputs_on_failure(synth_dataset, tmp_path):
-    import json
-    import subprocess
-    import sys
-
     root = _copy(synth_dataset, tmp_path)
     path = find_recordings(root, "01")[0]
     path.copy().update(suffix="events", extension=".tsv").fpath.unlink()

@@ -16,12 +16,12 @@ mean the criteria do not suit the recording, which is logged.
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping
 from dataclasses import dataclass
-from typing import Any
 
 import numpy as np
 from scipy.signal import butter, sosfiltfilt
+
+from e2h.eeg.settings import BadChannelSettings
 
 MAD_TO_SD = 1.4826
 log = logging.getLogger(__name__)
@@ -41,7 +41,8 @@ def _robust_z(values: np.ndarray) -> np.ndarray:
 
 
 def find_bad_channels(data: np.ndarray, sfreq: float, ch_names: list[str],
-                      positions: np.ndarray | None, cfg: Mapping[str, Any]) -> BadChannelReport:
+                      positions: np.ndarray | None,
+                      cfg: BadChannelSettings) -> BadChannelReport:
     """Detect bad channels in ``data`` (n_channels, n_times), volts.
 
     ``positions`` (n_channels, 3) m, NaN rows for channels without position (they skip the
@@ -53,29 +54,29 @@ def find_bad_channels(data: np.ndarray, sfreq: float, ch_names: list[str],
     band = sosfiltfilt(sos, data[:, ::1], axis=1)[:, ::step]
     std = band.std(axis=1)
     bads: dict[str, str] = {}
-    flat = std < float(cfg["flat_ratio"]) * np.median(std)
+    flat = std < float(cfg.flat_ratio) * np.median(std)
     for i in np.flatnonzero(flat):
         bads[ch_names[i]] = "flat"
     z = np.full(len(std), np.nan)
     ok = ~flat
     z[ok] = _robust_z(np.log(std[ok]))
-    for i in np.flatnonzero(ok & (z > float(cfg["z_threshold"]))):
+    for i in np.flatnonzero(ok & (z > float(cfg.z_threshold))):
         bads[ch_names[i]] = "deviation"
     corr_median = np.full(len(std), np.nan)
-    if positions is not None and np.isfinite(positions).all(axis=1).sum() > cfg["n_neighbours"]:
+    if positions is not None and np.isfinite(positions).all(axis=1).sum() > cfg.n_neighbours:
         corr = np.corrcoef(band)
         placed = np.isfinite(positions).all(axis=1)
         dist = np.linalg.norm(positions[:, None] - positions[None], axis=2)
         for i in np.flatnonzero(placed & ok):
             order = [j for j in np.argsort(dist[i]) if j != i and placed[j] and ok[j]]
-            corr_median[i] = np.median(corr[i, order[: int(cfg["n_neighbours"])]])
+            corr_median[i] = np.median(corr[i, order[: int(cfg.n_neighbours)]])
         corr_z = np.full(len(std), np.nan)
         corr_z[placed & ok] = _robust_z(corr_median[placed & ok])
-        low = (placed & ok & (corr_median < float(cfg["min_neighbour_corr"]))
-               & (corr_z < -float(cfg["z_threshold"])))
+        low = (placed & ok & (corr_median < float(cfg.min_neighbour_corr))
+               & (corr_z < -float(cfg.z_threshold)))
         for i in np.flatnonzero(low):
             bads.setdefault(ch_names[i], "correlation")
-    cap = int(float(cfg["max_bad_fraction"]) * len(ch_names))
+    cap = int(float(cfg.max_bad_fraction) * len(ch_names))
     if len(bads) > cap:
         severity = {n: (0 if why == "flat" else 1, -abs(z[ch_names.index(n)])
                         if np.isfinite(z[ch_names.index(n)]) else 0.0)

@@ -7,16 +7,21 @@ for synthetic data — the injected artefact counts, bad channels and the oracle
 
 from __future__ import annotations
 
-import json
-from collections.abc import Mapping
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
+import matplotlib.pyplot as plt
+import mne
 import numpy as np
 import pandas as pd
+from matplotlib.figure import Figure
+from mne.time_frequency import tfr_array_morlet
 
-from e2h.eeg.io import find_recordings, read_recording
+from e2h.eeg.io import Recording, find_recordings, read_recording
+from e2h.eeg.settings import EEGSettings, ReportSettings
 from e2h.reporting import ReportFragment
+from e2h.synth.truth import has_truth, read_truth
+from e2h.vocabulary import VocabularySettings
 
 LEFT_CENTRAL = np.array([-0.055, 0.0, 0.075])  # m, head coordinates (near C3)
 
@@ -47,9 +52,8 @@ def _nearest_channel(raw, target: np.ndarray) -> str:
     return min(candidates, key=lambda n: float(np.linalg.norm(candidates[n] - target)))
 
 
-def _psd_figure(raw, fmax: float, line_freq: float | None):
-    import matplotlib.pyplot as plt
-
+def _psd_figure(raw: mne.io.BaseRaw, fmax: float,
+                line_freq: float | None) -> tuple[Figure, float]:
     spectrum = raw.compute_psd(fmax=fmax, n_fft=int(2 * raw.info["sfreq"]), verbose=False)
     psd, freqs = spectrum.get_data(return_freqs=True)
     fig, ax = plt.subplots(figsize=(7, 3.2))
@@ -69,9 +73,7 @@ def _psd_figure(raw, fmax: float, line_freq: float | None):
     return fig, peak
 
 
-def _keyword_epochs(recordings, tmin: float, tmax: float):
-    import mne
-
+def _keyword_epochs(recordings: Sequence[Recording], tmin: float, tmax: float) -> mne.Epochs:
     all_epochs = []
     for rec in recordings:
         raw = rec.raw.copy().load_data(verbose=False)
@@ -88,9 +90,7 @@ def _keyword_epochs(recordings, tmin: float, tmax: float):
         else all_epochs[0]
 
 
-def _evoked_figure(epochs, keywords: list[str]):
-    import matplotlib.pyplot as plt
-
+def _evoked_figure(epochs: mne.Epochs, keywords: list[str]) -> Figure:
     fig, ax = plt.subplots(figsize=(7, 3.2))
     times = epochs.times
     for keyword in keywords:
@@ -105,10 +105,7 @@ def _evoked_figure(epochs, keywords: list[str]):
     return fig
 
 
-def _tfr_figure(epochs, keywords: list[str], channel: str):
-    import matplotlib.pyplot as plt
-    from mne.time_frequency import tfr_array_morlet
-
+def _tfr_figure(epochs: mne.Epochs, keywords: list[str], channel: str) -> Figure:
     sfreq = epochs.info["sfreq"]
     freqs = np.geomspace(4, min(45, sfreq / 3), 16)
     pick = epochs.ch_names.index(channel)
@@ -129,16 +126,6 @@ def _tfr_figure(epochs, keywords: list[str], channel: str):
     return fig
 
 
-def _synthetic_truth(truth_dir: Path, subject: str) -> tuple[dict, pd.DataFrame] | None:
-    truth_file = truth_dir / f"sub-{subject}_truth.json"
-    if not truth_file.is_file():
-        return None
-    truth = json.loads(truth_file.read_text())
-    artefacts = pd.read_csv(truth_dir / f"sub-{subject}_artefacts.tsv", sep="\t",
-                            na_values=["n/a"])
-    return truth, artefacts
-
-
 def artefact_counts(artefacts: pd.DataFrame, total_minutes: float) -> pd.DataFrame:
     """Count and rate per minute of each injected artefact type (cardiac: beats)."""
     rows = []
@@ -149,20 +136,19 @@ def artefact_counts(artefacts: pd.DataFrame, total_minutes: float) -> pd.DataFra
     return pd.DataFrame(rows)
 
 
-def build_dataset_fragment(config: Mapping[str, Any], subject: str, bids_root: Path,
+def build_dataset_fragment(eeg: EEGSettings, report: ReportSettings,
+                           vocabulary: VocabularySettings, subject: str, bids_root: Path,
                            truth_dir: Path | None) -> tuple[ReportFragment, dict[str, float]]:
-    """The report fragment and the metrics logged to MLflow for one subject's raw data."""
-    eeg_cfg = config.get("eeg", {})
-    vocabulary = config["vocabulary"]["words"]
-    report_cfg = config.get("report", {})
-    paths = find_recordings(bids_root, subject, eeg_cfg.get("task"))
-    recordings = [read_recording(p, eeg_cfg, vocabulary) for p in paths]
+    """The report fragment and the metrics logged to MLflow for one subject's raw data
+    (``truth_dir``: ``derivatives/synth/sub-XX`` of a synthetic dataset, else None)."""
+    paths = find_recordings(bids_root, subject, eeg.task)
+    recordings = [read_recording(p, eeg, vocabulary.words) for p in paths]
     first = recordings[0]
     fragment = ReportFragment(title="Dataset", order=10)
     metrics: dict[str, float] = {"n_recordings": len(recordings)}
 
     raw = first.raw.copy().load_data(verbose=False)
-    fmax = min(float(report_cfg.get("psd_fmax", 120.0)), raw.info["sfreq"] / 2)
+    fmax = min(float(report.psd_fmax), raw.info["sfreq"] / 2)
     fig, peak = _psd_figure(raw, fmax, first.line_freq)
     fragment.add_figure(fig, "psd", "Power spectrum (raw)",
                         f"{first.path.name}: {len(raw.ch_names)} channels at "
@@ -175,9 +161,9 @@ def build_dataset_fragment(config: Mapping[str, Any], subject: str, bids_root: P
                        "Trials per keyword")
 
     tmin = -0.2
-    tmax = float(report_cfg.get("epoch_tmax", 2.0))
+    tmax = float(report.epoch_tmax)
     epochs = _keyword_epochs(recordings, tmin, tmax)
-    subset = [k for k in config["vocabulary"]["subset6"] if k in counts.index]
+    subset = [k for k in vocabulary.subset6 if k in counts.index]
     shown = subset or list(counts.index[:6])
     fragment.add_figure(_evoked_figure(epochs, shown), "evoked", "Evoked per keyword",
                         "Global field power of the 1–40 Hz filtered average, by keyword.")
@@ -185,9 +171,9 @@ def build_dataset_fragment(config: Mapping[str, Any], subject: str, bids_root: P
     fragment.add_figure(_tfr_figure(epochs, shown, channel), "tfr", "Time–frequency snapshot",
                         "Morlet power, trial average, log-ratio to the pre-cue baseline.")
 
-    truth = _synthetic_truth(truth_dir, subject) if truth_dir else None
-    if truth is not None:
-        info, artefacts = truth
+    if truth_dir and has_truth(truth_dir, subject):
+        truth = read_truth(truth_dir, subject, patterns=False)
+        info, artefacts = truth.summary, truth.artefacts
         minutes = sum(r["duration_s"] for r in info["runs"]) / 60
         table = artefact_counts(artefacts, minutes)
         fragment.add_table(table, "artefacts", "Injected artefacts (ground truth)",

@@ -14,15 +14,21 @@
 from __future__ import annotations
 
 import logging
-from collections.abc import Mapping, Sequence
+import shutil
+import tempfile
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
+import mne
 import numpy as np
 import pandas as pd
 
+from e2h.eeg.preprocess import save_raw_fif
+from e2h.eeg.settings import ICASettings
 from e2h.errors import E2HInputError
+from e2h.io_utils import atomic_path
 
 log = logging.getLogger(__name__)
 
@@ -39,9 +45,9 @@ class FittedICA:
     note: str
 
 
-def ica_band(sfreq: float, cfg: Mapping[str, Any]) -> tuple[tuple[float, float], str]:
+def ica_band(sfreq: float, cfg: ICASettings) -> tuple[tuple[float, float], str]:
     """The fit band and a note when the upper edge had to come down for this sampling rate."""
-    l_freq, h_freq = float(cfg["l_freq"]), float(cfg["h_freq"])
+    l_freq, h_freq = float(cfg.l_freq), float(cfg.h_freq)
     ceiling = round(0.45 * sfreq, 1)
     if h_freq > ceiling:
         note = (f"sampling rate {sfreq:g} Hz cannot carry {h_freq:g} Hz: ICA fitted on "
@@ -50,9 +56,7 @@ def ica_band(sfreq: float, cfg: Mapping[str, Any]) -> tuple[tuple[float, float],
     return (l_freq, h_freq), ""
 
 
-def _fit_copy(paths: Sequence[Path], cfg: Mapping[str, Any]):
-    import mne
-
+def _fit_copy(paths: Sequence[Path], cfg: ICASettings):
     raws = [mne.io.read_raw_fif(p, preload=False, verbose=False) for p in paths]
     rates = {p.name: r.info["sfreq"] for p, r in zip(paths, raws, strict=True)}
     if len(set(rates.values())) > 1:
@@ -63,7 +67,7 @@ def _fit_copy(paths: Sequence[Path], cfg: Mapping[str, Any]):
                             "set preprocess.resample_sfreq to bring runs to one rate")
     sfreq = raws[0].info["sfreq"]
     band, note = ica_band(sfreq, cfg)
-    per_run = float(cfg["max_fit_s"]) / len(raws)
+    per_run = float(cfg.max_fit_s) / len(raws)
     pieces = []
     for raw in raws:
         duration = raw.n_times / sfreq
@@ -77,35 +81,35 @@ def _fit_copy(paths: Sequence[Path], cfg: Mapping[str, Any]):
         else:
             raw = raw.copy().load_data(verbose=False)
         raw.filter(*band, verbose=False)
-        if cfg["fit_sfreq"] and sfreq > float(cfg["fit_sfreq"]) >= 2.2 * band[1]:
-            raw.resample(float(cfg["fit_sfreq"]), verbose=False)
+        if cfg.fit_sfreq and sfreq > float(cfg.fit_sfreq) >= 2.2 * band[1]:
+            raw.resample(float(cfg.fit_sfreq), verbose=False)
         pieces.append(raw)
     fit_raw = mne.concatenate_raws(pieces, verbose=False) if len(pieces) > 1 else pieces[0]
     fit_raw.set_eeg_reference("average", projection=False, verbose=False)
     return fit_raw, band, note
 
 
-def fit_ica(paths: Sequence[Path], cfg: Mapping[str, Any], seed: int) -> FittedICA:
+def fit_ica(paths: Sequence[Path], cfg: ICASettings, seed: int) -> FittedICA:
     """Fit, label and choose exclusions from the preprocessed runs at ``paths``."""
-    import mne
+    # heavy: mne-icalabel (onnxruntime) takes seconds to import; only clean-subject fits ICA
     from mne_icalabel.iclabel import iclabel_label_components
 
     fit_raw, band, note = _fit_copy(paths, cfg)
     if note:
         log.warning(note)
-    decim = max(1, int(np.ceil(fit_raw.n_times / int(cfg["fit_max_samples"]))))
+    decim = max(1, int(np.ceil(fit_raw.n_times / int(cfg.fit_max_samples))))
     rank = data_rank(fit_raw.get_data()[:, ::decim])
-    wanted = cfg["n_components"]
+    wanted = cfg.n_components
     n_components = min(int(wanted), rank) if wanted else rank
-    method = cfg["method"]
+    method = cfg.method
     fit_params = {"extended": True, "ortho": False} if method == "picard" else {"extended": True}
     ica = mne.preprocessing.ICA(n_components=n_components,
                                 method="picard" if method == "picard" else "infomax",
                                 fit_params=fit_params, random_state=seed,
-                                max_iter=int(cfg["max_iter"]), verbose=False)
+                                max_iter=int(cfg.max_iter), verbose=False)
     ica.fit(fit_raw, decim=decim, reject_by_annotation=True, verbose=False)
     probs = iclabel_label_components(fit_raw, ica, inplace=False, backend="onnx")
-    labels = label_table(probs, cfg["reject_classes"], float(cfg["reject_threshold"]))
+    labels = label_table(probs, cfg.reject_classes, float(cfg.reject_threshold))
     ica.exclude = labels.index[labels["excluded"]].tolist()
     ica.labels_ = {cls: labels.index[labels["label"] == cls].tolist() for cls in ICLABEL_CLASSES}
     return FittedICA(ica=ica, labels=labels, fit_raw=fit_raw, band=band, note=note)
@@ -146,14 +150,6 @@ def apply_ica(prep_fifs: Sequence[Path], prep_events: Sequence[Path], ica,
     Runs are cleaned one at a time and staged as FIF, then concatenated lazily while saving, so
     memory stays at about one run.
     """
-    import shutil
-    import tempfile
-
-    import mne
-
-    from e2h.eeg.preprocess import save_raw_fif
-    from e2h.io_utils import atomic_path
-
     staging = Path(tempfile.mkdtemp(prefix=".apply-", dir=Path(out_fif).parent))
     try:
         staged, tables, offset = [], [], 0.0

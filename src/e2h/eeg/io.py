@@ -16,6 +16,7 @@ from typing import Any
 
 import pandas as pd
 
+from e2h.eeg.settings import EEGSettings
 from e2h.errors import E2HInputError
 
 log = logging.getLogger(__name__)
@@ -60,7 +61,7 @@ def _as_list(value: str | Sequence[str] | None) -> list[str] | None:
 def find_recordings(bids_root: Path | str, subject: str,
                     task: str | Sequence[str] | None = None) -> list:
     """BIDSPaths of the subject's EEG recordings (every session, task and run), sorted."""
-    from mne_bids import find_matching_paths
+    from mne_bids import find_matching_paths  # heavy: e2h.workflow imports this at DAG build
 
     bids_root = Path(bids_root)
     _require_dataset(bids_root)
@@ -73,6 +74,21 @@ def find_recordings(bids_root: Path | str, subject: str,
         raise E2HInputError(where, "eeg", f"no EEG recordings (task={task!r}, "
                                           f"extensions {', '.join(RAW_EXTENSIONS)})")
     return sorted(paths, key=lambda p: str(p.fpath))
+
+
+def find_recording(bids_root: Path | str, subject: str, label: str,
+                   task: str | Sequence[str] | None = None):
+    """The BIDSPath of the subject's recording labelled ``label`` (:func:`recording_label`).
+
+    Raises:
+        E2HInputError: no recording of the subject has that label.
+    """
+    matches = [p for p in find_recordings(bids_root, subject, task)
+               if recording_label(p) == label]
+    if not matches:
+        raise E2HInputError(Path(bids_root) / f"sub-{subject}", "recording",
+                            f"no recording labelled {label}")
+    return matches[0]
 
 
 def events_path(bids_path) -> Path:
@@ -157,14 +173,14 @@ class Recording:
     line_freq: float | None
 
 
-def read_recording(bids_path, eeg_config: Mapping[str, Any],
-                   vocabulary: Sequence[str]) -> Recording:
-    """Read one recording with mne-bids and apply the ``eeg`` config choices.
+def read_recording(bids_path, eeg: EEGSettings, vocabulary: Sequence[str]) -> Recording:
+    """Read one recording with mne-bids and apply the ``eeg`` settings (montage, channel names,
+    mains frequency, keyword map); ``vocabulary`` is ``vocabulary.words``.
 
     Raises E2HInputError naming the file and field for a missing/malformed events.tsv, an
     unreadable data file, or events that contain no keyword cue.
     """
-    import mne
+    import mne  # heavy: e2h.workflow imports this module at DAG build
     from mne_bids import read_raw_bids
 
     fpath = Path(bids_path.fpath)
@@ -174,15 +190,14 @@ def read_recording(bids_path, eeg_config: Mapping[str, Any],
     except (OSError, ValueError, RuntimeError) as err:
         raise E2HInputError(fpath, "data", f"cannot read ({type(err).__name__}: {err})") from None
 
-    montage_name = eeg_config.get("montage")
+    montage_name = eeg.montage
     has_positions = raw.get_montage() is not None and montage_name is None
     montage = None if has_positions else mne.channels.make_standard_montage(
         montage_name or DEFAULT_MONTAGE)
-    if eeg_config.get("normalize_channel_names", True):
+    if eeg.normalize_channel_names:
         reference = montage.ch_names if montage is not None else raw.ch_names
         raw.rename_channels(normalize_channel_names(raw.ch_names, reference))
-    rename = {k: v for k, v in (eeg_config.get("channel_rename") or {}).items()
-              if k in raw.ch_names}
+    rename = {k: v for k, v in (eeg.channel_rename or {}).items() if k in raw.ch_names}
     if rename:
         raw.rename_channels(rename)
     if montage is not None:
@@ -191,9 +206,9 @@ def read_recording(bids_path, eeg_config: Mapping[str, Any],
             log.warning("%s: channels without montage positions: %s", fpath.name, missing)
         raw.set_montage(montage, on_missing="ignore")
 
-    line_freq = eeg_config.get("line_freq") or raw.info.get("line_freq")
+    line_freq = eeg.line_freq or raw.info.get("line_freq")
     if line_freq is not None:
         raw.info["line_freq"] = float(line_freq)
-    cues = keyword_events(events, eeg_config.get("keyword_map"), vocabulary, events_path(bids_path))
+    cues = keyword_events(events, eeg.keyword_map, vocabulary, events_path(bids_path))
     return Recording(raw=raw, events=cues, path=fpath, session=bids_path.session,
                      task=bids_path.task, run=bids_path.run, line_freq=line_freq)

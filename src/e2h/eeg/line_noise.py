@@ -24,6 +24,7 @@ from collections.abc import Sequence
 
 import numpy as np
 from numpy.lib.stride_tricks import sliding_window_view
+from scipy.signal import welch
 from scipy.signal.windows import dpss, hann
 
 _BLOCK_BYTES = 256 * 2**20
@@ -95,8 +96,6 @@ def remove_line_noise(
 
 def line_power_db(data: np.ndarray, sfreq: float, freq: float, window_s: float = 4.0) -> float:
     """Median-over-channels power at ``freq`` (Welch, ``window_s`` segments), dB re 1 unit²/Hz."""
-    from scipy.signal import welch
-
     nperseg = min(int(window_s * sfreq), data.shape[1])
     f, psd = welch(data, fs=sfreq, nperseg=nperseg, axis=-1)
     return float(10 * np.log10(np.median(psd[:, np.argmin(np.abs(f - freq))])))

@@ -18,19 +18,25 @@ since filtering and spatial unmixing are both linear they commute with the steps
 from __future__ import annotations
 
 import logging
+import shutil
+import tempfile
 import time
-from collections.abc import Mapping
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+import mne
 import numpy as np
 import pandas as pd
+from scipy.signal import welch
 
 from e2h.eeg.bad_channels import find_bad_channels
-from e2h.eeg.io import Recording, read_recording, recording_label
+from e2h.eeg.io import Recording, find_recording, read_recording, recording_label
 from e2h.eeg.line_noise import line_frequencies, remove_line_noise
+from e2h.eeg.settings import EEGSettings, PreprocessSettings
 from e2h.errors import E2HInputError
+from e2h.io_utils import atomic_path, write_json
 
 log = logging.getLogger(__name__)
 
@@ -69,8 +75,6 @@ def keyword_event_table(rec: Recording, label: str) -> pd.DataFrame:
 
 def median_psd_db(data: np.ndarray, sfreq: float, fmax: float = 120.0) -> dict[str, list]:
     """Channel-median Welch PSD (2 s segments) up to ``fmax``: freqs (Hz) and dB re 1 µV²/Hz."""
-    from scipy.signal import welch
-
     freqs, psd = welch(data, fs=sfreq, nperseg=min(int(2 * sfreq), data.shape[1]), axis=-1)
     keep = freqs <= fmax
     median = np.median(psd[:, keep], axis=0) * 1e12
@@ -101,17 +105,18 @@ def _drop_unplaced(raw) -> list[str]:
     return unplaced
 
 
-def preprocess_recording(bids_path, config: Mapping[str, Any]) -> PreprocessedRun:
-    """Steps 1–5 of the module docstring for one BIDS recording."""
-    cfg = config["preprocess"]
+def preprocess_recording(bids_path, eeg: EEGSettings, preprocess: PreprocessSettings,
+                         vocabulary: Sequence[str]) -> PreprocessedRun:
+    """Steps 1–5 of the module docstring for one BIDS recording (``vocabulary``: the words)."""
+    cfg = preprocess
     timings: dict[str, float] = {}
     started = time.perf_counter()
-    rec = read_recording(bids_path, config["eeg"], config["vocabulary"]["words"])
+    rec = read_recording(bids_path, eeg, vocabulary)
     label = recording_label(bids_path)
     events = keyword_event_table(rec, label)
     raw = rec.raw.load_data(verbose=False).pick("eeg")
-    if cfg["resample_sfreq"] and raw.info["sfreq"] != float(cfg["resample_sfreq"]):
-        raw.resample(float(cfg["resample_sfreq"]), verbose=False)
+    if cfg.resample_sfreq and raw.info["sfreq"] != float(cfg.resample_sfreq):
+        raw.resample(float(cfg.resample_sfreq), verbose=False)
     timings["read_s"] = time.perf_counter() - started
 
     if rec.line_freq is None:
@@ -129,17 +134,17 @@ def preprocess_recording(bids_path, config: Mapping[str, Any]) -> PreprocessedRu
     t0 = time.perf_counter()
     positions = np.array([ch["loc"][:3] for ch in raw.info["chs"]])
     report = find_bad_channels(raw.get_data(), raw.info["sfreq"], raw.ch_names, positions,
-                               cfg["bad_channels"])
+                               cfg.bad_channels)
     raw.info["bads"] = sorted(report.bads)
     if raw.info["bads"]:
         raw.interpolate_bads(reset_bads=True, verbose=False)
     timings["bad_channels_s"] = time.perf_counter() - t0
 
     t0 = time.perf_counter()
-    freqs = line_frequencies(rec.line_freq, raw.info["sfreq"], cfg["line_noise"]["n_harmonics"])
+    freqs = line_frequencies(rec.line_freq, raw.info["sfreq"], cfg.line_noise.n_harmonics)
     raw._data[:] = remove_line_noise(raw._data, raw.info["sfreq"], freqs,
-                                     window_s=cfg["line_noise"]["window_s"],
-                                     half_bandwidth=cfg["line_noise"]["half_bandwidth"])
+                                     window_s=cfg.line_noise.window_s,
+                                     half_bandwidth=cfg.line_noise.half_bandwidth)
     timings["line_noise_s"] = time.perf_counter() - t0
 
     raw.set_eeg_reference("average", projection=False, verbose=False)
@@ -157,12 +162,9 @@ def preprocess_recording(bids_path, config: Mapping[str, Any]) -> PreprocessedRu
     return PreprocessedRun(raw=raw, events=events, summary=summary)
 
 
-def save_raw_fif(raw, fif: Path) -> list[Path]:
+def save_raw_fif(raw: mne.io.BaseRaw, fif: Path) -> list[Path]:
     """Save ``raw`` as float32 FIF atomically, split parts included (MNE splits at 2 GB:
     ``x_raw.fif``, ``x_raw-1.fif``, ...). Returns the files written."""
-    import shutil
-    import tempfile
-
     fif = Path(fif)
     fif.parent.mkdir(parents=True, exist_ok=True)
     staging = Path(tempfile.mkdtemp(prefix=".save-", dir=fif.parent))
@@ -179,8 +181,18 @@ def save_raw_fif(raw, fif: Path) -> list[Path]:
 
 def save_preprocessed(run: PreprocessedRun, fif: Path, events_tsv: Path) -> None:
     """Write the run atomically (FIF as float32, events as TSV)."""
-    from e2h.io_utils import atomic_path
-
     with atomic_path(events_tsv) as tmp:
         run.events.to_csv(tmp, sep="\t", index=False)
     save_raw_fif(run.raw, fif)
+
+
+def preprocess_run(bids_root: Path, subject: str, recording: str, eeg: EEGSettings,
+                   preprocess: PreprocessSettings, vocabulary: Sequence[str], out_fif: Path,
+                   out_events: Path, out_summary: Path) -> dict[str, Any]:
+    """Preprocess the subject's recording labelled ``recording`` (``ses-01_task-x_run-01``) and
+    write its FIF, events TSV and summary JSON; returns the summary."""
+    bids_path = find_recording(bids_root, subject, recording, eeg.task)
+    run = preprocess_recording(bids_path, eeg, preprocess, vocabulary)
+    save_preprocessed(run, out_fif, out_events)
+    write_json(out_summary, run.summary)
+    return run.summary

@@ -16,19 +16,31 @@ and ``after`` = the pipeline's cleaned data; on the truth's good channels:
 
 from __future__ import annotations
 
+import json
 from collections.abc import Mapping, Sequence
+from pathlib import Path
 from typing import Any
 
+import mne
 import numpy as np
 import pandas as pd
 
+from e2h.eeg.io import find_recordings, read_recording
 from e2h.eeg.line_noise import line_power_db
+from e2h.eeg.settings import EEGSettings, PreprocessSettings
+from e2h.io_utils import atomic_path, write_json
+from e2h.paths import preprocess_outputs
+from e2h.reporting import ReportFragment
+from e2h.synth.eeg import SynthEEGSpec
+from e2h.synth.truth import SOURCE_KINDS, clean_truth_raw, read_truth
 
-SOURCE_KINDS = ("blink", "saccade", "muscle_left", "muscle_right", "cardiac")
 MATCH_R = 0.8
+TABLE_FIRST_COLUMNS = ["subject", "line_db_before", "line_db_after", "line_reduction_db",
+                       "eye_variance_removed", "corr_before", "corr_after", "sources_found",
+                       "sources_total"]
 
 
-def _processed(raw, band: tuple[float, float]) -> np.ndarray:
+def _processed(raw: mne.io.BaseRaw, band: tuple[float, float]) -> np.ndarray:
     out = raw.copy().load_data(verbose=False).filter(*band, verbose=False)
     out.set_eeg_reference("average", projection=False, verbose=False)
     return out.get_data() * 1e6
@@ -95,6 +107,7 @@ def source_matches(ica, labels: pd.DataFrame, topographies: Mapping[str, np.ndar
 
 
 def summarize(per_run: list[dict], matches: list[dict]) -> dict[str, Any]:
+    """``{"summary": run means + line reduction + sources found, "runs": ..., "sources": ...}``."""
     table = pd.DataFrame(per_run)
     means = table.drop(columns=["recording"], errors="ignore").mean(numeric_only=True)
     summary = {k: round(float(v), 4) for k, v in means.items()}
@@ -103,3 +116,64 @@ def summarize(per_run: list[dict], matches: list[dict]) -> dict[str, Any]:
     summary["sources_total"] = len(matches)
     return {"summary": summary, "runs": per_run, "sources": matches}
 
+
+def validation_fragment(per_run: Sequence[Mapping[str, Any]],
+                        matches: Sequence[Mapping[str, Any]]) -> ReportFragment:
+    """The "Preprocessing vs ground truth" report section: metrics per run, sources found."""
+    fragment = ReportFragment(title="Preprocessing vs ground truth", order=25)
+    fragment.add_table(pd.DataFrame(per_run), "validation_runs", "Artefact metrics per run",
+                       "Line power in dB re 1 µV²/Hz at the mains; eye variance removed at "
+                       "frontal channels during blinks/saccades; correlation with the "
+                       "artefact-free signal (median over good channels).")
+    fragment.add_table(pd.DataFrame(matches), "validation_sources",
+                       "Injected sources vs ICA components",
+                       "found = |r| ≥ 0.8 with the true topography and removed.")
+    return fragment
+
+
+def validate_subject(subject: str, bids_root: Path, truth_dir: Path, eeg_dir: Path,
+                     eeg: EEGSettings, preprocess: PreprocessSettings, spec: SynthEEGSpec,
+                     out: Path, fragment_dir: Path) -> dict[str, Any]:
+    """Measure the subject's cleaned data (under ``eeg_dir``) against the synthetic truth
+    (``truth_dir`` = ``derivatives/synth/sub-XX``; ``spec`` regenerates the artefact-free runs
+    where they were not saved, its keywords are the vocabulary); write the result JSON to
+    ``out`` and the report section to ``fragment_dir``. Returns the result
+    (:func:`summarize`, with the subject in its summary)."""
+    outputs = preprocess_outputs(eeg_dir, subject)
+    truth = read_truth(truth_dir, subject)
+    good = truth.good_channels
+    clean = mne.io.read_raw_fif(outputs["clean"], preload=False, verbose=False)
+    per_run, offset = [], 0
+    for bids_path in find_recordings(bids_root, subject, eeg.task):
+        rec = read_recording(bids_path, eeg, spec.keywords)
+        raw = rec.raw.load_data(verbose=False).pick("eeg")
+        n = raw.n_times
+        cleaned = clean.get_data(start=offset, stop=offset + n, picks=raw.ch_names) * 1e6
+        offset += n
+        session, run = int(bids_path.session), int(bids_path.run)
+        truth_raw = clean_truth_raw(spec, subject, session, run, truth_dir)
+        artefacts = truth.artefacts
+        run_art = artefacts[(artefacts["session"] == session) & (artefacts["run"] == run)]
+        metrics = run_metrics(raw, cleaned, truth_raw, run_art, good, rec.line_freq,
+                              preprocess.band)
+        per_run.append({"recording": f"ses-{session:02d}_run-{run:02d}", **metrics})
+    ica = mne.preprocessing.read_ica(outputs["ica"], verbose=False)
+    labels = pd.read_csv(outputs["labels"], sep="\t", index_col="component")
+    matches = source_matches(ica, labels, truth.topographies, truth.ch_names)
+    result = summarize(per_run, matches)
+    result["summary"]["subject"] = subject
+    write_json(out, result)
+    validation_fragment(per_run, matches).save(fragment_dir)
+    return result
+
+
+def validation_table(inputs: Sequence[Path], out: Path) -> pd.DataFrame:
+    """The subjects' validation summaries (``preprocess_validation.json``) as one TSV at
+    ``out``, :data:`TABLE_FIRST_COLUMNS` first; returns the table."""
+    rows = [json.loads(Path(p).read_text())["summary"] for p in inputs]
+    table = pd.DataFrame(rows)
+    first = TABLE_FIRST_COLUMNS
+    table = table[first + [c for c in table.columns if c not in first]]
+    with atomic_path(out) as tmp:
+        table.to_csv(tmp, sep="\t", index=False, float_format="%.4f")
+    return table
