@@ -29,7 +29,10 @@ from scipy.signal import resample_poly
 
 from e2h.config import load_config
 from e2h.decode import features as F
+from e2h.decode import wavelets as W
 from e2h.decode.conformer import BandConformer
+from e2h.decode.settings import FeatureSettings
+from e2h.settings import from_config
 
 
 def main() -> None:
@@ -41,9 +44,9 @@ def main() -> None:
     cfg = load_config(overrides={"preset": "paper"})
     feat, dec = cfg["features"], cfg["decoder"]
     n_chans, sfreq, n_trials = 128, 1000.0, 24 * 250
-    freqs = F.band_frequencies(feat["fmin"], feat["fmax"], feat["n_bands"])
+    freqs = W.band_frequencies(feat["fmin"], feat["fmax"], feat["n_bands"])
     decim = F.auto_decimation(sfreq, feat["fmax"], feat["decim"])
-    pad_dec = math.ceil(F.wavelet_padding_s(feat) * sfreq / decim)
+    pad_dec = math.ceil(F.wavelet_padding_s(from_config(FeatureSettings, cfg)) * sfreq / decim)
     n_window = round((feat["tmax"] - feat["tmin"]) * sfreq / decim) * decim
     n_raw = n_window + 2 * pad_dec * decim
     c = dec["conformer"]
@@ -68,12 +71,12 @@ def main() -> None:
                 x = resample_poly(trial, 1, decim, axis=-1)
                 t1 = time.perf_counter()
                 if name == "covariance":
-                    z = F.morlet_analytic_fft(x, sfreq / decim, freqs, feat["n_cycles"])
+                    z = W.morlet_analytic_fft(x, sfreq / decim, freqs, feat["n_cycles"])
                     z = torch.from_numpy(np.ascontiguousarray(z[..., pad_dec:-pad_dec]))
                     t2 = time.perf_counter()
                     torch.softmax(model.forward_from_coefficients(z, whitening), dim=1)
                 else:
-                    e = F.wavelet_features(x, sfreq / decim, freqs, feat["n_cycles"], pad_dec)
+                    e = W.wavelet_features(x, sfreq / decim, freqs, feat["n_cycles"], pad_dec)
                     t2 = time.perf_counter()
                     torch.softmax(model(torch.from_numpy(((e - mean) / scale)
                                                          .astype(np.float32))), dim=1)

@@ -24,7 +24,7 @@ from scipy.signal import butter, sosfiltfilt
 from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
 
 from e2h.config import load_config
-from e2h.decode.features import FeatureSet
+from e2h.decode.feature_set import FeatureSet
 from e2h.decode.splits import make_folds
 from e2h.paths import WorkflowPaths
 

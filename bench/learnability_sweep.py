@@ -83,13 +83,16 @@ def score_cell(folder: Path, snr_db: float, repetitions: int, max_repetitions: i
     from known_topography_ceiling import band_covariances, matched_filter_top1
 
     from e2h.config import load_config
-    from e2h.decode.features import FeatureSet
+    from e2h.decode.feature_set import FeatureSet
     from e2h.decode.metrics import summarize
+    from e2h.decode.settings import DecoderSettings
     from e2h.decode.train import run_cross_validation
+    from e2h.settings import from_config
 
     torch.set_num_threads(1)
     config = load_config(overrides=recording_config(snr_db, max_repetitions))
     config["decoder"]["decoders"] = list(decoders)
+    settings = from_config(DecoderSettings, config)
     features = FeatureSet.load(folder / "results/eeg/sub-01/features.npz")
     features = features.subset(first_repetitions(features, repetitions))
     oracle = pd.read_csv(folder / "resources/synth_eeg/derivatives/synth/oracle_accuracy.tsv",
@@ -115,7 +118,9 @@ def score_cell(folder: Path, snr_db: float, repetitions: int, max_repetitions: i
                                                       int(config["seed"]))}
         for decoder in decoders:
             started = time.perf_counter()
-            result = run_cross_validation(features, decoder, vocab, config)
+            result = run_cross_validation(features, decoder, vocab, settings,
+                                          subset6=config["vocabulary"]["subset6"],
+                                          seed=config["seed"])
             row[f"{decoder}_top1"] = summarize(result.predictions)["top1"]
             row[f"{decoder}_seconds"] = round(time.perf_counter() - started, 1)
         rows.append(row)

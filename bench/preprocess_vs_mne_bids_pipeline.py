@@ -47,12 +47,16 @@ def timed(cmd: list[str], env: dict | None = None) -> tuple[float, float]:
 
 def make_subject(preset: str, root: Path) -> dict:
     from e2h.config import load_config
+    from e2h.settings import from_config
     from e2h.synth.bids import synthesize_subject, write_dataset_files
+    from e2h.synth.settings import SynthEEGSettings
+    from e2h.vocabulary import VocabularySettings
 
     config = load_config(overrides={"preset": preset})
+    eeg, vocabulary = from_config(SynthEEGSettings, config), from_config(VocabularySettings, config)
     truth_root = root / "derivatives" / "synth"
-    synthesize_subject(config, "01", root, truth_root)
-    write_dataset_files(config, root, truth_root, ["01"])
+    synthesize_subject(eeg, vocabulary, config["seed"], "01", root, truth_root)
+    write_dataset_files(eeg, vocabulary, root, truth_root, ["01"])
     return config
 
 
@@ -110,7 +114,7 @@ def run_ours(config: dict, root: Path, work: Path) -> tuple[float, float, Path]:
     env = dict(os.environ, MLFLOW_TRACKING_URI=f"sqlite:///{work / 'mlflow.db'}")
     cfg = json.dumps({k: config[k] for k in ("seed", "vocabulary", "eeg", "preprocess",
                                              "report", "tracking")})
-    e2h = [sys.executable, "-m", "e2h.cli"]
+    e2h = [sys.executable, "-m", "e2h.cli", "eeg"]
     eeg_dir = work / "ours"
     wall, peak, fifs = 0.0, 0.0, []
     for label in recordings(config, "01"):
@@ -146,9 +150,15 @@ def metrics(config: dict, root: Path, cleaned_runs: dict) -> dict:
     import pandas as pd
 
     from e2h.eeg.io import find_recordings, read_recording
+    from e2h.eeg.settings import EEGSettings
     from e2h.eeg.validate import run_metrics
-    from e2h.synth.bids import clean_truth_raw
+    from e2h.settings import from_config
+    from e2h.synth.eeg import SynthEEGSpec
+    from e2h.synth.settings import SynthEEGSettings
+    from e2h.synth.truth import clean_truth_raw
 
+    spec = SynthEEGSpec.from_settings(from_config(SynthEEGSettings, config),
+                                      config["vocabulary"]["words"], config["seed"])
     truth_dir = root / "derivatives" / "synth" / "sub-01"
     truth = json.loads((truth_dir / "sub-01_truth.json").read_text())
     artefacts = pd.read_csv(truth_dir / "sub-01_artefacts.tsv", sep="\t", na_values="n/a")
@@ -156,12 +166,11 @@ def metrics(config: dict, root: Path, cleaned_runs: dict) -> dict:
             if n not in {b["name"] for b in truth["bad_channels"]}]
     rows = []
     for path in find_recordings(root, "01"):
-        rec = read_recording(path, {}, config["vocabulary"]["words"])
+        rec = read_recording(path, EEGSettings(), config["vocabulary"]["words"])
         raw = rec.raw.load_data(verbose=False)
         session, run = int(path.session), int(path.run)
         cleaned = cleaned_runs[(session, run)](raw.ch_names, raw.n_times)
-        rows.append(run_metrics(raw, cleaned, clean_truth_raw(config, "01", session, run,
-                                                              truth_dir),
+        rows.append(run_metrics(raw, cleaned, clean_truth_raw(spec, "01", session, run, truth_dir),
                                 artefacts[(artefacts.session == session)
                                           & (artefacts.run == run)], good, 50.0, (0.5, 50.0)))
     table = pd.DataFrame(rows).mean(numeric_only=True)

@@ -22,13 +22,12 @@ import time
 from pathlib import Path
 
 
-def _folder_mb(folder: Path) -> float:
-    return sum(f.stat().st_size for f in folder.rglob("*") if f.is_file()) / 2**20
-
-
 def _measure(preset: str, one_run: bool) -> None:
     from e2h.config import load_config
-    from e2h.synth.bids import synthesize_subject
+    from e2h.settings import from_config
+    from e2h.synth.bids import folder_mb, synthesize_subject
+    from e2h.synth.settings import SynthEEGSettings
+    from e2h.vocabulary import VocabularySettings
 
     overrides: dict = {"preset": preset}
     if one_run:
@@ -40,12 +39,14 @@ def _measure(preset: str, one_run: bool) -> None:
     root = Path(tempfile.mkdtemp(prefix=f"synth-{preset}-"))
     try:
         started = time.perf_counter()
-        truth = synthesize_subject(config, "01", root, root / "derivatives" / "synth")
+        truth = synthesize_subject(from_config(SynthEEGSettings, config),
+                                   from_config(VocabularySettings, config), config["seed"], "01",
+                                   root, root / "derivatives" / "synth")
         seconds = time.perf_counter() - started
         print(json.dumps({
             "seconds": seconds,
-            "bids_mb": _folder_mb(root / "sub-01"),
-            "truth_mb": _folder_mb(root / "derivatives" / "synth" / "sub-01"),
+            "bids_mb": folder_mb(root / "sub-01"),
+            "truth_mb": folder_mb(root / "derivatives" / "synth" / "sub-01"),
             "peak_rss_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
             "recording_h": sum(r["duration_s"] for r in truth["runs"]) / 3600,
             "n_trials": truth["n_trials"],

@@ -29,7 +29,7 @@ STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
     "eeg": ("EEG dataset report, preprocessing (line noise, reference, ICA + ICLabel)",
             ("e2h.eeg.commands",)),
     "decode": ("wavelet features, cross-validated keyword decoders, accuracy table",
-               ("e2h.decode.commands", "e2h.decode.report")),
+               ("e2h.decode.commands",)),
     "motion": ("motion library, retargeting, generation (tokenizer + LM), the motion judge",
                ("e2h.motion.commands", "e2h.motion.generate_commands")),
     "control": ("physics check, feasible references, AMP policies, evaluation, renders",

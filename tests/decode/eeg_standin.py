@@ -7,24 +7,23 @@ the ``clean_events.tsv`` contract (onset in s from the concatenated raw's first 
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
 
+import mne
 import pandas as pd
 
-EEGBCI_EEG = {"keyword_map": {"left_fist": "left_fist", "right_fist": "right_fist"},
-              "montage": None}
+from e2h.eeg.io import find_recordings, read_recording
+from e2h.eeg.settings import EEGSettings
+
+EEGBCI_EEG = EEGSettings(keyword_map={"left_fist": "left_fist", "right_fist": "right_fist"},
+                         montage=None)
 EEGBCI_WORDS = ["left_fist", "right_fist", "rest"]
 
 
-def standin_clean(bids_root: Path | str, subject: str, eeg_config: Mapping[str, Any],
+def standin_clean(bids_root: Path | str, subject: str, eeg_config: EEGSettings,
                   words: Sequence[str]):
     """(raw, events) like results/eeg/sub-{s}/sub-{s}_clean_{raw.fif,events.tsv}."""
-    import mne
-
-    from e2h.eeg.io import find_recordings, read_recording
-
     raws, tables, offset = [], [], 0.0
     for bids_path in find_recordings(bids_root, subject):
         rec = read_recording(bids_path, eeg_config, words)

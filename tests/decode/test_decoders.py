@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import numpy as np
@@ -11,11 +12,34 @@ import torch
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from e2h.decode import scalers
 from e2h.decode import train as T
-from e2h.decode.baselines import EEGNet
+from e2h.decode.baselines import EEGNet, OneVsRestCSP, fbcsp_lda
 from e2h.decode.conformer import BandConformer
-from e2h.decode.features import FeatureSet, morlet_power_fft, morlet_power_pywt
+from e2h.decode.feature_set import FeatureSet, pack_upper, unpack_upper
+from e2h.decode.features import build_features
+from e2h.decode.metrics import summarize
+from e2h.decode.models import decoder_inputs
+from e2h.decode.registry import decoder_spec
+from e2h.decode.scalers import CovarianceWhitener
+from e2h.decode.settings import DecoderSettings, FeatureSettings
 from e2h.decode.splits import make_folds
+from e2h.decode.wavelets import band_covariances, morlet_power_fft, morlet_power_pywt
+from e2h.settings import from_config
+
+
+def _decoder_settings(cfg, epochs=None) -> DecoderSettings:
+    """The config's decoder settings, with at most ``epochs`` training epochs when given."""
+    built = from_config(DecoderSettings, cfg)
+    if epochs is None:
+        return built
+    return dataclasses.replace(built, train=dataclasses.replace(built.train, epochs=epochs))
+
+
+def _cross_validate(features, decoder, vocab, cfg, epochs=None, seed=None):
+    return T.cross_validate(features, decoder, vocab, _decoder_settings(cfg, epochs),
+                            subset6=cfg["vocabulary"]["subset6"],
+                            seed=cfg["seed"] if seed is None else seed)
 
 
 @pytest.mark.parametrize("n_times", [None, 3])
@@ -54,8 +78,6 @@ def test_covariance_conformer_shapes_and_overfit():
 
 
 def test_inference_from_coefficients_equals_the_covariance_path():
-    from e2h.decode.features import CovarianceWhitener, band_covariances
-
     rng = np.random.default_rng(0)
     analytic = (rng.standard_normal((3, 6, 4, 50)) + 1j * rng.standard_normal((3, 6, 4, 50)))
     rest = band_covariances(rng.standard_normal((3, 6, 4, 50)) + 0j)
@@ -72,8 +94,6 @@ def test_inference_from_coefficients_equals_the_covariance_path():
 
 
 def test_whitener_seeds_the_filters_with_the_task_direction():
-    from e2h.decode.features import CovarianceWhitener
-
     rng = np.random.default_rng(0)
     n, mixing = 6, rng.standard_normal((6, 6))
     rest = mixing @ mixing.T
@@ -90,8 +110,6 @@ def test_whitener_seeds_the_filters_with_the_task_direction():
 
 
 def test_packed_covariances_round_trip():
-    from e2h.decode.features import pack_upper, unpack_upper
-
     a = np.random.default_rng(0).standard_normal((3, 2, 5, 5)).astype(np.float32)
     sym = a + np.swapaxes(a, -1, -2)
     assert pack_upper(sym).shape == (3, 2, 15)
@@ -194,11 +212,10 @@ def test_features_follow_the_contract(easy_features, easy_subject, tmp_path):
 
 
 def test_time_binned_features_have_a_time_axis(easy_subject):
-    from e2h.decode.features import build_features
-
     cfg = easy_subject["config"]
-    fs = build_features(easy_subject["raw"], easy_subject["events"].iloc[:10],
-                        cfg["features"] | {"n_time_bins": 3, "save_epochs": False},
+    binned = dataclasses.replace(from_config(FeatureSettings, cfg), n_time_bins=3,
+                                 save_epochs=False)
+    fs = build_features(easy_subject["raw"], easy_subject["events"].iloc[:10], binned,
                         cfg["vocabulary"]["words"])
     assert fs.X.shape == (10, fs.X.shape[1], cfg["features"]["n_bands"], 3)
     assert fs.epochs is None
@@ -210,7 +227,7 @@ def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_sub
                                                          monkeypatch, decoder, scaler):
     cfg = easy_subject["config"]
     fitted = []
-    cls = getattr(T, scaler)
+    cls = getattr(scalers, scaler)
     original = cls.fit
 
     def spy(self, X):
@@ -218,12 +235,11 @@ def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_sub
         return original(self, X)
 
     monkeypatch.setattr(cls, "fit", spy)
-    cfg = cfg | {"decoder": cfg["decoder"] | {"train": cfg["decoder"]["train"] | {"epochs": 1}}}
-    T.run_cross_validation(easy_features, decoder, "24", cfg)
+    _cross_validate(easy_features, decoder, "24", cfg, epochs=1)
     folds = make_folds(easy_features.y, easy_features.session, cfg["decoder"]["n_folds"],
                        cfg["decoder"]["split"], cfg["decoder"]["val_fraction"], cfg["seed"])
     assert len(fitted) == len(folds)
-    inputs = T.decoder_inputs(easy_features, decoder, cfg)
+    inputs = decoder_inputs(easy_features, decoder_spec(decoder), _decoder_settings(cfg))
     for X, fold in zip(fitted, folds, strict=True):
         np.testing.assert_array_equal(X, inputs[fold.train])
 
@@ -233,13 +249,12 @@ def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeyp
     outputs = []
     original = T.build_neural
 
-    def spy(name, inputs, n_outputs, sfreq, config, scaler=None):
+    def spy(spec, inputs, n_outputs, sfreq, settings, scaler=None):
         outputs.append((n_outputs, len(inputs)))
-        return original(name, inputs, n_outputs, sfreq, config, scaler)
+        return original(spec, inputs, n_outputs, sfreq, settings, scaler)
 
     monkeypatch.setattr(T, "build_neural", spy)
-    cfg = cfg | {"decoder": cfg["decoder"] | {"train": cfg["decoder"]["train"] | {"epochs": 1}}}
-    predictions = T.cross_validate(easy_features, "eegnet", "6", cfg)
+    predictions = _cross_validate(easy_features, "eegnet", "6", cfg, epochs=1)
     subset = cfg["vocabulary"]["subset6"]
     assert [c.removeprefix("p_") for c in predictions.columns if c.startswith("p_")] == subset
     assert set(predictions["true"]) == set(subset)
@@ -250,17 +265,16 @@ def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeyp
 
 def test_same_seed_same_predictions(easy_features, easy_subject):
     cfg = easy_subject["config"]
-    cfg = cfg | {"decoder": cfg["decoder"] | {"train": cfg["decoder"]["train"] | {"epochs": 3}}}
-    a = T.cross_validate(easy_features, "conformer", "6", cfg)
-    b = T.cross_validate(easy_features, "conformer", "6", cfg)
+    a = _cross_validate(easy_features, "conformer", "6", cfg, epochs=3)
+    b = _cross_validate(easy_features, "conformer", "6", cfg, epochs=3)
     pd.testing.assert_frame_equal(a, b)
-    c = T.cross_validate(easy_features, "conformer", "6", cfg | {"seed": cfg["seed"] + 1})
+    c = _cross_validate(easy_features, "conformer", "6", cfg, epochs=3, seed=cfg["seed"] + 1)
     assert not np.allclose(a.filter(like="p_").to_numpy(), c.filter(like="p_").to_numpy())
 
 
 def test_every_trial_is_predicted_once_by_a_model_that_never_saw_it(easy_features,
                                                                     easy_subject):
-    predictions = T.cross_validate(easy_features, "chance", "24", easy_subject["config"])
+    predictions = _cross_validate(easy_features, "chance", "24", easy_subject["config"])
     assert sorted(predictions["trial_id"]) == sorted(easy_features.trial_id)
     folds = predictions.groupby("fold")["session"].unique()
     assert all(len(s) == 1 for s in folds)  # two sessions → leave-one-session-out
@@ -268,10 +282,8 @@ def test_every_trial_is_predicted_once_by_a_model_that_never_saw_it(easy_feature
 
 
 def test_a_decoder_beats_chance_on_an_easy_subject(easy_features, easy_subject):
-    from e2h.decode.metrics import summarize
-
-    scores = summarize(T.cross_validate(easy_features, "wavelet_lda", "24",
-                                        easy_subject["config"]))
+    scores = summarize(_cross_validate(easy_features, "wavelet_lda", "24",
+                                       easy_subject["config"]))
     assert scores["top1"] > 3 * scores["chance_top1"]
     assert scores["top3"] > 2 * scores["chance_top3"]
 
@@ -346,8 +358,6 @@ def test_feature_subset_cuts_every_per_trial_array(easy_features):
 def test_one_vs_rest_csp_finds_each_class_channel():
     """Class k has extra variance on channel k: every class's filters load on its channel, the
     features are K · n_components log-powers, and the FBCSP pipeline separates the classes."""
-    from e2h.decode.baselines import OneVsRestCSP, fbcsp_lda
-
     rng = np.random.default_rng(0)
     n_classes, n_chans = 5, 8
     y = np.repeat(np.arange(n_classes), 12)

@@ -126,10 +126,12 @@ def eeg_runtime(base, mb_per_minute, bytes_per_sample=8, per_run=False):
 def decode_runtime(wildcards):
     """Every neural decoder × fold × epoch × trial (about 0.004 ms per token width, i.e. 2 ms
     per trial-epoch for the paper's d=512 Conformer), plus the classical decoders."""
+    from e2h.decode.registry import DECODERS  # which decoders are neural (a light module)
+
     dec = config["decoder"]
     words = len(config["vocabulary"]["words"]) if wildcards.vocab == "24" else 6
     trials = words * config["synth"]["eeg"]["n_repetitions"]
-    neural = sum(d.startswith(("conformer", "eegnet")) for d in dec["decoders"])
+    neural = sum(DECODERS[d].neural for d in dec["decoders"])
     ms = 0.004 * dec["conformer"]["d_model"]
     trial_epochs = neural * dec["n_folds"] * trials * dec["train"]["epochs"]
     return _minutes(10 + len(dec["decoders"]) * dec["n_folds"] * trials / 2000, ms / 60000,

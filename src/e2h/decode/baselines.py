@@ -22,8 +22,14 @@ from collections.abc import Sequence
 
 import numpy as np
 import torch
+from mne.decoding import CSP
+from scipy.linalg import eigh
 from scipy.signal import butter, sosfiltfilt
 from sklearn.base import BaseEstimator, TransformerMixin
+from sklearn.covariance import ledoit_wolf
+from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
+from sklearn.pipeline import make_pipeline
+from sklearn.preprocessing import FunctionTransformer, StandardScaler
 from torch import nn
 
 
@@ -86,9 +92,6 @@ class OneVsRestCSP(BaseEstimator, TransformerMixin):
         self.n_components = n_components
 
     def fit(self, X, y):
-        from scipy.linalg import eigh
-        from sklearn.covariance import ledoit_wolf
-
         X = np.asarray(X, dtype=np.float64)
         y = np.asarray(y)
         self.classes_ = np.unique(y)
@@ -128,8 +131,6 @@ class FilterBankCSP(BaseEstimator, TransformerMixin):
         self.multiclass = multiclass
 
     def _csp(self, n_classes: int):
-        from mne.decoding import CSP
-
         if n_classes > 2 and self.multiclass == "ovr":
             return OneVsRestCSP(self.n_components)
         if self.multiclass not in ("ovr", "ajd"):
@@ -160,10 +161,6 @@ class FilterBankCSP(BaseEstimator, TransformerMixin):
 def fbcsp_lda(bands: Sequence[Sequence[float]], sfreq: float, n_components: int,
               multiclass: str = "ovr"):
     """sklearn Pipeline: FilterBankCSP → StandardScaler → shrinkage LDA."""
-    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import StandardScaler
-
     return make_pipeline(FilterBankCSP([tuple(b) for b in bands], sfreq, n_components,
                                        multiclass),
                          StandardScaler(),
@@ -173,10 +170,6 @@ def fbcsp_lda(bands: Sequence[Sequence[float]], sfreq: float, n_components: int,
 def mne_csp_lda(band: Sequence[float], sfreq: float, n_components: int):
     """MNE's own CSP + LDA motor-imagery recipe (the reference ours must reach): BandPass →
     CSP (no regularisation, log-variance) → LDA."""
-    from mne.decoding import CSP
-    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
-    from sklearn.pipeline import make_pipeline
-
     return make_pipeline(BandPass(tuple(band), sfreq),
                          CSP(n_components=n_components, reg=None, log=True, norm_trace=False),
                          LinearDiscriminantAnalysis())
@@ -184,10 +177,6 @@ def mne_csp_lda(band: Sequence[float], sfreq: float, n_components: int):
 
 def wavelet_lda():
     """sklearn Pipeline on flattened wavelet features: StandardScaler → shrinkage LDA."""
-    from sklearn.discriminant_analysis import LinearDiscriminantAnalysis
-    from sklearn.pipeline import make_pipeline
-    from sklearn.preprocessing import FunctionTransformer, StandardScaler
-
     return make_pipeline(FunctionTransformer(lambda X: X.reshape(len(X), -1)),
                          StandardScaler(),
                          LinearDiscriminantAnalysis(solver="lsqr", shrinkage="auto"))

@@ -1,21 +1,18 @@
-"""Decoder metrics: top-k accuracy, confusion matrices, learning curves, the paper's table."""
+"""Decoder metrics: top-k accuracy, chance tests, confusion matrices, the paper's table (the
+figures are in :mod:`e2h.decode.plots`)."""
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
-from pathlib import Path
-from typing import TYPE_CHECKING
+from collections.abc import Mapping
 
 import numpy as np
 import pandas as pd
+from scipy.stats import binomtest
 
 from e2h.scoring import top_k_accuracy
 
-if TYPE_CHECKING:
-    from matplotlib.figure import Figure
-
 __all__ = ["top_k_accuracy", "probability_matrix", "summarize", "confusion_table",
-           "confusion_figure", "plot_confusion", "plot_learning_curves", "accuracy_table"]
+           "accuracy_table"]
 
 PROBA_PREFIX = "p_"
 
@@ -32,8 +29,6 @@ def probability_matrix(predictions: pd.DataFrame) -> tuple[np.ndarray, np.ndarra
 def binomial_p_value(n_correct: int, n_trials: int, chance: float) -> float:
     """One-sided exact binomial p-value of ``n_correct`` hits in ``n_trials`` when each trial
     is a hit with probability ``chance``: how likely a decoder at chance scores this well."""
-    from scipy.stats import binomtest
-
     return float(binomtest(int(n_correct), int(n_trials), float(chance),
                            alternative="greater").pvalue)
 
@@ -75,53 +70,6 @@ def confusion_table(predictions: pd.DataFrame) -> pd.DataFrame:
                         pd.Categorical(predictions["predicted"], keywords), dropna=False)
     table.index.name, table.columns.name = "true", "predicted"
     return table
-
-
-def confusion_figure(table: pd.DataFrame, title: str = "") -> Figure:
-    """A matplotlib Figure of ``table`` (counts from :func:`confusion_table`) as row shares."""
-    import matplotlib.pyplot as plt
-
-    rates = table.to_numpy(float) / np.maximum(table.to_numpy().sum(axis=1, keepdims=True), 1)
-    size = 2.5 + 0.3 * len(table)
-    fig, ax = plt.subplots(figsize=(size, size))
-    image = ax.imshow(rates, vmin=0, vmax=1, cmap="viridis")
-    ax.set_xticks(range(len(table.columns)), table.columns, rotation=90, fontsize=7)
-    ax.set_yticks(range(len(table.index)), table.index, fontsize=7)
-    ax.set_xlabel("predicted")
-    ax.set_ylabel("true")
-    ax.set_title(title, fontsize=9)
-    fig.colorbar(image, ax=ax, fraction=0.046, label="share of true class")
-    fig.tight_layout()
-    return fig
-
-
-def plot_confusion(table: pd.DataFrame, path: Path | str, title: str = "") -> None:
-    """Write :func:`confusion_figure` of ``table`` to ``path`` as PNG."""
-    import matplotlib.pyplot as plt
-
-    fig = confusion_figure(table, title)
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
-
-
-def plot_learning_curves(history: Mapping[str, Sequence[float]], path: Path | str,
-                         title: str = "") -> None:
-    """Loss and accuracy per epoch; one line per series in ``history`` (e.g. val_loss_fold0)."""
-    import matplotlib.pyplot as plt
-
-    fig, axes = plt.subplots(1, 2, figsize=(9, 3.5))
-    for name, series in sorted(history.items()):
-        ax = axes[0] if "loss" in name else axes[1]
-        ax.plot(np.arange(1, len(series) + 1), series, label=name, lw=1)
-    for ax, label in zip(axes, ("loss", "accuracy"), strict=True):
-        ax.set_xlabel("epoch")
-        ax.set_ylabel(label)
-        if ax.lines:
-            ax.legend(fontsize=6)
-    fig.suptitle(title, fontsize=9)
-    fig.tight_layout()
-    fig.savefig(path, dpi=100, format="png")
-    plt.close(fig)
 
 
 def accuracy_table(scores: pd.DataFrame, oracle: pd.DataFrame | None = None) -> pd.DataFrame:

@@ -17,7 +17,6 @@ Reading and checking the files happens in the ``read_*`` functions; the rest is 
 
 from __future__ import annotations
 
-import argparse
 import json
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -26,13 +25,15 @@ from typing import Any
 
 import pandas as pd
 
-from e2h.cli_args import add_config_argument
+from e2h.decode.metrics import PROBA_PREFIX, confusion_table, shows_top3, vocab_labels
+from e2h.decode.plots import confusion_figure
+from e2h.decode.registry import featured_decoder
 from e2h.errors import E2HInputError
 from e2h.reporting import ReportFragment
 
 TITLE = "Decoding"
 ORDER = 30  # after Dataset (10), Preprocessing (20) and Preprocessing vs ground truth (25)
-CONFORMER = "conformer"
+FEATURED = featured_decoder().name  # the Conformer: confusion matrix and learning curves
 VOCABS = ("6", "24")
 ORACLE_ROW = "oracle"
 CHANCE_ROW = "chance level"
@@ -84,8 +85,6 @@ def read_decoder_result(folder: Path | str) -> DecoderResult:
 
 def read_predictions(folder: Path) -> pd.DataFrame:
     """``folder/predictions.tsv`` with its ``true``, ``predicted`` and ``p_<keyword>`` columns."""
-    from e2h.decode.metrics import PROBA_PREFIX
-
     path = folder / "predictions.tsv"
     if not path.is_file():
         raise E2HInputError(path, "predictions.tsv", "missing")
@@ -181,8 +180,6 @@ def scores_table(results: Sequence[DecoderResult],
     classes) and ``trials (L)``. ``oracle``: rows of one subject from :func:`read_oracle`.
     Missing cells (e.g. trials of the chance row) are NA.
     """
-    from e2h.decode.metrics import shows_top3, vocab_labels
-
     long = _score_rows(results, oracle)
     n_classes = {}
     for r in results:
@@ -221,10 +218,11 @@ def display_table(table: pd.DataFrame) -> pd.DataFrame:
 
 
 def shown_decoders(results: Sequence[DecoderResult], vocab: str) -> list[DecoderResult]:
-    """The Conformer of ``vocab`` (if run) and the best other decoder by top-1 (first on ties)."""
+    """The featured decoder (the Conformer) of ``vocab`` (if run) and the best other decoder by
+    top-1 (first on ties)."""
     of_vocab = [r for r in results if r.vocab == vocab]
-    conformer = [r for r in of_vocab if r.decoder == CONFORMER]
-    others = [r for r in of_vocab if r.decoder != CONFORMER]
+    conformer = [r for r in of_vocab if r.decoder == FEATURED]
+    others = [r for r in of_vocab if r.decoder != FEATURED]
     best = [max(others, key=lambda r: float(r.metrics["top1"]))] if others else []
     return conformer + best
 
@@ -263,15 +261,13 @@ def build_decoding_fragment(subject: str, decoder_dirs: Sequence[Path | str],
         E2HInputError: a folder lacks ``metrics.json`` / ``predictions.tsv`` (or the Conformer's
             ``learning_curves.png``), or a file lacks a field or column.
     """
-    from e2h.decode.metrics import confusion_figure, confusion_table
-
     results = read_subject_results(subject, decoder_dirs)
     oracle = read_oracle(oracle_path, subject) if oracle_path is not None else None
     vocabs = [v for v in VOCABS if any(r.vocab == v for r in results)]
     confusions = [(r, confusion_table(read_predictions(r.folder)))
                   for v in vocabs for r in shown_decoders(results, v)]
     curves = [(r, learning_curves_file(r)) for v in vocabs for r in results
-              if r.vocab == v and r.decoder == CONFORMER]
+              if r.vocab == v and r.decoder == FEATURED]
 
     fragment = ReportFragment(title=TITLE, order=ORDER)
     fragment.add_table(display_table(scores_table(results, oracle)), "accuracy",
@@ -290,32 +286,3 @@ def build_decoding_fragment(subject: str, decoder_dirs: Sequence[Path | str],
                                 "Loss and accuracy per epoch, one line per fold; best "
                                 f"(early-stopping) epoch per fold: {best}.")
     return fragment
-
-
-# --- command line -----------------------------------------------------------------------------
-
-
-def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("report", help="decoding report fragment for one subject")
-    add_config_argument(p)
-    p.add_argument("--subject", required=True)
-    p.add_argument("--decoder-dirs", required=True, nargs="+", type=Path,
-                   help="decoder result folders (metrics.json + predictions.tsv)")
-    p.add_argument("--oracle", type=Path, default=None, help="oracle_accuracy.tsv (synthetic)")
-    p.add_argument("--out", required=True, type=Path, help="fragment folder to write")
-    p.set_defaults(func=run_decoding_report)
-
-
-def run_decoding_report(args: argparse.Namespace) -> int:
-    import matplotlib
-
-    matplotlib.use("Agg")
-    from e2h.tracking import RunKey, log_run
-
-    fragment = build_decoding_fragment(args.subject, args.decoder_dirs, args.oracle)
-    out = fragment.save(args.out)
-    log_run(args.config, RunKey("decoding_report", subject=args.subject),
-            params={"decoder_dirs": " ".join(str(d) for d in args.decoder_dirs),
-                    "oracle": str(args.oracle) if args.oracle else ""},
-            artifacts=sorted(out.iterdir()))
-    return 0

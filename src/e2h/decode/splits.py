@@ -13,6 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from sklearn.model_selection import StratifiedKFold
 
 
 @dataclass(frozen=True)
@@ -53,8 +54,6 @@ def make_folds(y: np.ndarray, sessions: np.ndarray, n_folds: int, split: str = "
 
     With stratified k-fold, ``n_folds`` is capped at the smallest class count (≥ 2).
     """
-    from sklearn.model_selection import StratifiedKFold
-
     y = np.asarray(y)
     sessions = np.asarray(sessions).astype(str)
     rng = np.random.default_rng(seed)

@@ -181,7 +181,7 @@ def read_recording(bids_path, eeg: EEGSettings, vocabulary: Sequence[str]) -> Re
     unreadable data file, or events that contain no keyword cue.
     """
     import mne  # heavy: e2h.workflow imports this module at DAG build
-    from mne_bids import read_raw_bids
+    from mne_bids import read_raw_bids  # heavy: likewise
 
     fpath = Path(bids_path.fpath)
     events = read_events(bids_path)

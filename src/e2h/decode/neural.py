@@ -1,0 +1,123 @@
+"""Training and inference of the neural decoders (the Conformers, EEGNet).
+
+AdamW (lr, weight decay), linear warm-up over ``warmup_steps`` then linear decay to
+``final_lr`` at the last step, batches of ``batch_size``, at most ``epochs`` epochs, early
+stopping after ``patience`` epochs without a lower validation loss (the best epoch's weights are
+kept). Every random choice (initial weights, batch order, band masks) comes from the seed.
+"""
+
+from __future__ import annotations
+
+import copy
+
+import numpy as np
+import torch
+from torch import nn
+
+from e2h.decode.settings import DecoderSettings
+
+
+def device_of(settings: DecoderSettings) -> torch.device:
+    """``decoder.device``: auto = CUDA when available, else CPU."""
+    choice = settings.device
+    if choice == "auto":
+        choice = "cuda" if torch.cuda.is_available() else "cpu"
+    return torch.device(choice)
+
+
+def _lr_lambda(warmup: int, total: int, lr: float, final_lr: float):
+    """Multiplier of ``lr`` at each step: linear warm-up, then linear decay to final_lr."""
+    floor = final_lr / lr
+
+    def factor(step: int) -> float:
+        if warmup > 0 and step < warmup:
+            return (step + 1) / warmup
+        span = max(total - warmup, 1)
+        return max(floor, 1.0 - (1.0 - floor) * (step - warmup) / span)
+
+    return factor
+
+
+def train_neural(model: nn.Module, X_train: np.ndarray, y_train: np.ndarray,
+                 X_val: np.ndarray | None, y_val: np.ndarray | None,
+                 settings: DecoderSettings, seed: int, alpha: float = 1.0, beta: float = 0.0,
+                 epochs: int | None = None) -> tuple[nn.Module, dict[str, list[float]], int]:
+    """Train with early stopping on (X_val, y_val) if given, else for ``epochs`` epochs.
+
+    Returns the model (best validation epoch's weights, eval mode), the per-epoch history
+    (train_loss, train_acc, val_loss, val_acc) and the number of epochs of the kept weights.
+    """
+    cfg = settings.train
+    device = device_of(settings)
+    torch.manual_seed(seed)
+    shuffle = torch.Generator().manual_seed(seed)
+    masks = torch.Generator().manual_seed(seed + 1)
+    model = model.to(device)
+    n_epochs = int(epochs or cfg.epochs)
+    batch = int(cfg.batch_size)
+    steps_per_epoch = max(1, -(-len(y_train) // batch))
+    optimiser = torch.optim.AdamW(model.parameters(), lr=cfg.lr,
+                                  weight_decay=cfg.weight_decay)
+    schedule = torch.optim.lr_scheduler.LambdaLR(
+        optimiser, _lr_lambda(int(cfg.warmup_steps), n_epochs * steps_per_epoch,
+                              float(cfg.lr), float(cfg.final_lr)))
+    Xt, yt = torch.from_numpy(X_train).float(), torch.from_numpy(y_train).long()
+    has_val = X_val is not None and len(X_val) > 0
+    history: dict[str, list[float]] = {"train_loss": [], "train_acc": []}
+    if has_val:
+        history |= {"val_loss": [], "val_acc": []}
+    best = (float("inf"), copy.deepcopy(model.state_dict()), n_epochs)
+    waited = 0
+    for epoch in range(n_epochs):
+        model.train()
+        total, correct, seen = 0.0, 0, 0
+        for batch_idx in torch.randperm(len(yt), generator=shuffle).split(batch):
+            if len(batch_idx) < 2 and len(yt) >= 2:  # BatchNorm needs two samples
+                continue
+            xb, yb = Xt[batch_idx].to(device), yt[batch_idx].to(device)
+            logits = model(xb)
+            ce = nn.functional.cross_entropy(logits, yb)
+            loss = alpha * ce
+            if beta > 0:
+                loss = loss + beta * model.reconstruction_loss(xb, masks)
+            optimiser.zero_grad(set_to_none=True)
+            loss.backward()
+            optimiser.step()
+            schedule.step()
+            total += float(ce.detach()) * len(yb)
+            correct += int((logits.argmax(1) == yb).sum())
+            seen += len(yb)
+        history["train_loss"].append(total / max(seen, 1))
+        history["train_acc"].append(correct / max(seen, 1))
+        if not has_val:
+            continue
+        val_loss, val_acc = evaluate(model, X_val, y_val, device)
+        history["val_loss"].append(val_loss)
+        history["val_acc"].append(val_acc)
+        if val_loss < best[0] - 1e-6:
+            best, waited = (val_loss, copy.deepcopy(model.state_dict()), epoch + 1), 0
+        else:
+            waited += 1
+            if waited >= int(cfg.patience):
+                break
+    if has_val:
+        model.load_state_dict(best[1])
+    return model.eval(), history, best[2] if has_val else n_epochs
+
+
+@torch.no_grad()
+def predict_proba(model: nn.Module, X: np.ndarray, device: torch.device | None = None,
+                  batch: int = 512) -> np.ndarray:
+    device = device or next(model.parameters()).device
+    model.eval()
+    out = [torch.softmax(model(torch.from_numpy(X[i:i + batch]).float().to(device)), 1).cpu()
+           for i in range(0, len(X), batch)]
+    return torch.cat(out).numpy().astype(np.float64)
+
+
+@torch.no_grad()
+def evaluate(model: nn.Module, X: np.ndarray, y: np.ndarray,
+             device: torch.device) -> tuple[float, float]:
+    proba = predict_proba(model, X, device)
+    loss = float(-np.log(np.clip(proba[np.arange(len(y)), y], 1e-12, None)).mean())
+    return loss, float((proba.argmax(1) == y).mean())
