@@ -39,11 +39,13 @@ def load_clips(paths: list[Path]):
         import tempfile
 
         from e2h.synth.motion import synthesize_library
+        from e2h.synth.settings import MotionSynthSettings
+        from e2h.vocabulary import VocabularySettings
 
-        config = {"seed": 1, "vocabulary": {"words": ["walking", "running", "squatting"]},
-                  "motion": {"synth": {"variations_per_keyword": 2, "duration_s": 3.0}}}
+        synth = MotionSynthSettings(variations_per_keyword=2, duration_s=3.0)
+        words = VocabularySettings(words=("walking", "running", "squatting"), subset6=())
         with tempfile.TemporaryDirectory() as tmp:
-            clips = [read_amass(p) for p in synthesize_library(config, tmp)]
+            clips = [read_amass(p) for p in synthesize_library(synth, words, 1, tmp)]
     return clips
 
 

@@ -15,6 +15,8 @@ from e2h.robot.clip import RobotClip
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import tienkung_lite
 from e2h.synth.motion import synthesize_library
+from e2h.synth.settings import MotionSynthSettings
+from e2h.vocabulary import VocabularySettings
 
 SHARED_DATA = Path(__file__).resolve().parents[2].parent / "shared" / "data"
 CMU = SHARED_DATA / "cmu_bvh"
@@ -63,9 +65,9 @@ def test_real_cmu_clip_meets_the_targets(row, robot, tmp_path):
 
 
 def test_synthetic_clips_retarget_within_limits(robot, tmp_path):
-    config = {"seed": 1, "vocabulary": {"words": ["walking", "squatting", "jumping"]},
-              "motion": {"synth": {"variations_per_keyword": 1, "duration_s": 2.0}}}
-    for path in synthesize_library(config, tmp_path / "lib"):
+    synth = MotionSynthSettings(variations_per_keyword=1, duration_s=2.0)
+    words = VocabularySettings(words=("walking", "squatting", "jumping"), subset6=())
+    for path in synthesize_library(synth, words, 1, tmp_path / "lib"):
         _, saved, metrics = _retarget(read_amass(path), robot, tmp_path)
         assert metrics["kp_err_mean_cm"] <= 5.0, path.stem
         assert metrics["joint_limit_violations"] == 0
@@ -76,9 +78,9 @@ def test_synthetic_clips_retarget_within_limits(robot, tmp_path):
 
 def test_joint_limits_hold_even_for_unreachable_targets(robot, tmp_path):
     """Human poses far outside the robot's range (knees bent backwards) stay clipped."""
-    config = {"seed": 1, "vocabulary": {"words": ["walking"]},
-              "motion": {"synth": {"variations_per_keyword": 1, "duration_s": 1.0}}}
-    clip = read_amass(synthesize_library(config, tmp_path / "lib")[0])
+    synth = MotionSynthSettings(variations_per_keyword=1, duration_s=1.0)
+    words = VocabularySettings(words=("walking",), subset6=())
+    clip = read_amass(synthesize_library(synth, words, 1, tmp_path / "lib")[0])
     knee, ankle = 4, 7
     clip.joints[:, ankle] = 2 * clip.joints[:, knee] - clip.joints[:, ankle]  # shin flipped up
     result, saved, metrics = _retarget(clip, robot, tmp_path)

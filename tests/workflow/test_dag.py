@@ -94,12 +94,17 @@ def test_a_word_without_motion_fails_at_dag_build_naming_it(tmp_path):
 
 def test_the_synthetic_library_holds_the_mapped_motions():
     from e2h.config import load_config
+    from e2h.settings import from_config
     from e2h.synth.motion import clip_names
+    from e2h.synth.settings import MotionSynthSettings
+    from e2h.vocabulary import VocabularySettings
 
     config = load_config(overrides={"vocabulary": {
         "words": ["left_fist", "right_fist", "running"], "subset6": ["left_fist", "running"],
         "motion": {"left_fist": "punching", "right_fist": "punching"}}})
-    assert clip_names(config) == ["punching_00", "punching_01", "running_00", "running_01"]
+    names = clip_names(from_config(MotionSynthSettings, config),
+                       from_config(VocabularySettings, config))
+    assert names == ["punching_00", "punching_01", "running_00", "running_01"]
 
 
 def test_bad_config_fails_at_dag_build(tmp_path):

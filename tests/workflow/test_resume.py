@@ -71,11 +71,15 @@ def _job_outputs(rule: str) -> list[str]:
     from e2h.config import load_config
     from e2h.motion.sources import clip_batches
     from e2h.paths import WorkflowPaths
+    from e2h.settings import from_config
     from e2h.synth.motion import clip_names
+    from e2h.synth.settings import MotionSynthSettings
+    from e2h.vocabulary import VocabularySettings
 
     config = load_config(overrides={"preset": "tiny"})
     paths = WorkflowPaths.from_config(config)
-    clips = sorted(clip_names(config))
+    clips = sorted(clip_names(from_config(MotionSynthSettings, config),
+                              from_config(VocabularySettings, config)))
     assert clips == list(CLIPS)
     if rule == "synthesize_motion":
         return [str(paths.synth_motion_dir / f"{c}.npz") for c in clips]

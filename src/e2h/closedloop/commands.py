@@ -216,7 +216,9 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     from e2h.closedloop.metrics import budget_grid, success_curve, summarize
     from e2h.closedloop.strategies import make_strategy
     from e2h.closedloop.trials import TrialPool
+    from e2h.decode.settings import DecoderSettings
     from e2h.decode.train import as_feature_set, inference_seconds
+    from e2h.settings import from_config
     from e2h.tracking import RunKey, log_run
 
     torch.set_num_threads(1)
@@ -238,8 +240,11 @@ def run_closed_loop(args: argparse.Namespace) -> int:
         decoder = folder.name
         pool = TrialPool.from_predictions(folder / "predictions.tsv")
         state = torch.load(folder / "model.pt", weights_only=True)
-        timing = attempt_timing(config, inference_seconds(features, decoder, args.vocab, config,
-                                                          state))
+        seconds = inference_seconds(features, decoder, args.vocab,
+                                    from_config(DecoderSettings, config),
+                                    subset6=config["vocabulary"]["subset6"],
+                                    seed=int(config["seed"]), state=state)
+        timing = attempt_timing(config, seconds)
         for controller, executions in tables.items():
             episodes = run_decoder_episodes(pool, decoder, args.subject, args.vocab, strategy,
                                             executions, timing, config)

@@ -79,9 +79,13 @@ def settings(config: Mapping[str, Any], section: str) -> dict[str, Any]:
 def generation_keywords(config: Mapping[str, Any]) -> list[str]:
     """The keywords motion is generated for: ``motion.synth.keywords``, else the motions the
     vocabulary's words map to (``vocabulary.motion``), as for the synthetic library."""
+    from e2h.settings import from_config
     from e2h.synth.motion import library_keywords
+    from e2h.synth.settings import MotionSynthSettings
+    from e2h.vocabulary import VocabularySettings
 
-    return library_keywords(config)
+    return library_keywords(from_config(MotionSynthSettings, config),
+                            from_config(VocabularySettings, config))
 
 
 def generated_names(config: Mapping[str, Any]) -> list[str]:

@@ -68,10 +68,15 @@ def _source_clips(config: Mapping[str, Any], synth_dir: Path) -> dict[str, ClipS
     motion = config.get("motion") or {}
     source = motion.get("source", "synthetic")
     if source == "synthetic":
+        from e2h.settings import from_config
         from e2h.synth.motion import clip_names
+        from e2h.synth.settings import MotionSynthSettings
+        from e2h.vocabulary import VocabularySettings
 
+        names = clip_names(from_config(MotionSynthSettings, config),
+                           from_config(VocabularySettings, config))
         return {name: ClipSource(synth_dir / f"{name}.npz", name.rsplit("_", 1)[0], "amass")
-                for name in clip_names(config)}
+                for name in names}
     if source == "amass":
         root = motion.get("amass_root")
         if not root:
