@@ -142,7 +142,8 @@ def excluded_counts(labels: pd.DataFrame, reject_classes: Sequence[str]) -> dict
             for cls in reject_classes}
 
 
-def apply_ica(prep_fifs: Sequence[Path], prep_events: Sequence[Path], ica,
+def apply_ica(prep_fifs: Sequence[Path], prep_events: Sequence[Path],
+              ica: mne.preprocessing.ICA,
               band: tuple[float, float], out_fif: Path, out_events: Path) -> dict[str, Any]:
     """Band-pass every run to ``band`` (0.5–50 Hz), remove the excluded components, and write
     one concatenated cleaned raw plus its events (onsets on the concatenated time axis).

@@ -12,12 +12,15 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import pandas as pd
 
 from e2h.eeg.settings import EEGSettings
 from e2h.errors import E2HInputError
+
+if TYPE_CHECKING:
+    from mne_bids import BIDSPath
 
 log = logging.getLogger(__name__)
 
@@ -33,7 +36,7 @@ def _require_dataset(bids_root: Path) -> None:
                             "missing: not a BIDS root")
 
 
-def recording_label(bids_path) -> str:
+def recording_label(bids_path: BIDSPath) -> str:
     """``ses-01_task-x_run-01`` style label of a recording (its entities without the subject)."""
     parts = [f"ses-{bids_path.session}" if bids_path.session else None,
              f"task-{bids_path.task}" if bids_path.task else None,
@@ -59,7 +62,7 @@ def _as_list(value: str | Sequence[str] | None) -> list[str] | None:
 
 
 def find_recordings(bids_root: Path | str, subject: str,
-                    task: str | Sequence[str] | None = None) -> list:
+                    task: str | Sequence[str] | None = None) -> list[BIDSPath]:
     """BIDSPaths of the subject's EEG recordings (every session, task and run), sorted."""
     from mne_bids import find_matching_paths  # heavy: e2h.workflow imports this at DAG build
 
@@ -77,7 +80,7 @@ def find_recordings(bids_root: Path | str, subject: str,
 
 
 def find_recording(bids_root: Path | str, subject: str, label: str,
-                   task: str | Sequence[str] | None = None):
+                   task: str | Sequence[str] | None = None) -> BIDSPath:
     """The BIDSPath of the subject's recording labelled ``label`` (:func:`recording_label`).
 
     Raises:
@@ -91,11 +94,12 @@ def find_recording(bids_root: Path | str, subject: str, label: str,
     return matches[0]
 
 
-def events_path(bids_path) -> Path:
+def events_path(bids_path: BIDSPath) -> Path:
+    """The ``*_events.tsv`` beside a recording."""
     return Path(bids_path.copy().update(suffix="events", extension=".tsv").fpath)
 
 
-def read_events(bids_path) -> pd.DataFrame:
+def read_events(bids_path: BIDSPath) -> pd.DataFrame:
     """The recording's ``*_events.tsv``; checks that it exists and has onset/duration/trial_type."""
     path = events_path(bids_path)
     if not path.is_file():
@@ -173,7 +177,7 @@ class Recording:
     line_freq: float | None
 
 
-def read_recording(bids_path, eeg: EEGSettings, vocabulary: Sequence[str]) -> Recording:
+def read_recording(bids_path: BIDSPath, eeg: EEGSettings, vocabulary: Sequence[str]) -> Recording:
     """Read one recording with mne-bids and apply the ``eeg`` settings (montage, channel names,
     mains frequency, keyword map); ``vocabulary`` is ``vocabulary.words``.
 

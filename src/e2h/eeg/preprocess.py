@@ -24,7 +24,7 @@ import time
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import mne
 import numpy as np
@@ -37,6 +37,9 @@ from e2h.eeg.line_noise import line_frequencies, remove_line_noise
 from e2h.eeg.settings import EEGSettings, PreprocessSettings
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path, write_json
+
+if TYPE_CHECKING:
+    from mne_bids import BIDSPath
 
 log = logging.getLogger(__name__)
 
@@ -105,7 +108,7 @@ def _drop_unplaced(raw) -> list[str]:
     return unplaced
 
 
-def preprocess_recording(bids_path, eeg: EEGSettings, preprocess: PreprocessSettings,
+def preprocess_recording(bids_path: BIDSPath, eeg: EEGSettings, preprocess: PreprocessSettings,
                          vocabulary: Sequence[str]) -> PreprocessedRun:
     """Steps 1–5 of the module docstring for one BIDS recording (``vocabulary``: the words)."""
     cfg = preprocess

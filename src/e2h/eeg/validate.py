@@ -60,8 +60,9 @@ def eye_mask(artefacts: pd.DataFrame, n_times: int, sfreq: float) -> np.ndarray:
     return mask
 
 
-def run_metrics(raw_recorded, cleaned: np.ndarray, truth_raw, artefacts: pd.DataFrame,
-                good: Sequence[str], line_freq: float, band: tuple[float, float]) -> dict:
+def run_metrics(raw_recorded: mne.io.BaseRaw, cleaned: np.ndarray, truth_raw: mne.io.BaseRaw,
+                artefacts: pd.DataFrame, good: Sequence[str], line_freq: float,
+                band: tuple[float, float]) -> dict:
     """Metrics of one run (see the module docstring). ``cleaned`` is (n_ch, n) µV in the
     recorded raw's channel order."""
     sfreq = raw_recorded.info["sfreq"]
@@ -86,7 +87,8 @@ def run_metrics(raw_recorded, cleaned: np.ndarray, truth_raw, artefacts: pd.Data
     }
 
 
-def source_matches(ica, labels: pd.DataFrame, topographies: Mapping[str, np.ndarray],
+def source_matches(ica: mne.preprocessing.ICA, labels: pd.DataFrame,
+                   topographies: Mapping[str, np.ndarray],
                    ch_names: Sequence[str]) -> list[dict[str, Any]]:
     """Best-matching ICA component per injected source kind (topographies in ``ch_names``
     order, average-referenced here like the ICA's data)."""

@@ -28,7 +28,9 @@ def _shaped_noise(n_rows: int, n: int, sfreq: float, gain_fn, rng) -> np.ndarray
     return out.astype(np.float32, copy=False)
 
 
-def powerlaw_sources(exponents: np.ndarray, n: int, sfreq: float, rng) -> np.ndarray:
+def powerlaw_sources(exponents: np.ndarray, n: int, sfreq: float,
+                     rng: np.random.Generator) -> np.ndarray:
+    """1/f^β sources (len(exponents), n), unit variance each, β per source."""
     knee = 1.0  # Hz, keeps the lowest frequencies finite
 
     def gain(freqs):
@@ -65,7 +67,9 @@ def _render_background(model: SubjectModel, n: int, rng) -> np.ndarray:
     return (model.bg_leadfield.astype(np.float32) @ sources).astype(np.float32)
 
 
-def render_alpha(model: SubjectModel, n: int, windows: np.ndarray, rng) -> np.ndarray:
+def render_alpha(model: SubjectModel, n: int, windows: np.ndarray,
+                 rng: np.random.Generator) -> np.ndarray:
+    """Posterior alpha (n_ch, n) µV, waxing and waning, with ERD in the speech ``windows``."""
     sfreq = model.spec.sfreq
     f0 = model.alpha_freq
     carrier = _shaped_noise(2, n, sfreq, lambda f: np.exp(-0.5 * ((f - f0) / 0.8) ** 2)[None, :],
@@ -76,7 +80,8 @@ def render_alpha(model: SubjectModel, n: int, windows: np.ndarray, rng) -> np.nd
     return amplitude * (model.alpha_topos.T.astype(np.float32) @ (carrier * waxing)) * erd
 
 
-def render_beta(model: SubjectModel, n: int, rng) -> np.ndarray:
+def render_beta(model: SubjectModel, n: int, rng: np.random.Generator) -> np.ndarray:
+    """Central beta bursts (n_ch, n) µV."""
     sfreq = model.spec.sfreq
     rate = float(model.spec.background.beta_burst_rate_hz)
     source = np.zeros((2, n), dtype=np.float32)
@@ -92,7 +97,8 @@ def render_beta(model: SubjectModel, n: int, rng) -> np.ndarray:
     return amplitude * (model.beta_topos.T.astype(np.float32) @ source)
 
 
-def render_sensor(model: SubjectModel, n: int, rng) -> np.ndarray:
+def render_sensor(model: SubjectModel, n: int, rng: np.random.Generator) -> np.ndarray:
+    """White sensor noise (n_ch, n) µV."""
     noise = rng.standard_normal((model.n_channels, n), dtype=np.float32)
     return float(model.spec.background.sensor_noise_uv) * noise
 
@@ -236,7 +242,8 @@ def _render_drift(model: SubjectModel, n: int, rng) -> np.ndarray:
     return float(model.spec.artefacts.drift_uv) * drift
 
 
-def corrupt_bad_channels(model: SubjectModel, data: np.ndarray, rng) -> None:
+def corrupt_bad_channels(model: SubjectModel, data: np.ndarray,
+                         rng: np.random.Generator) -> None:
     """In place: noisy channels get broadband noise ~6× the background, flat ones ~0.2 µV."""
     rms = float(model.spec.background.rms_uv)
     for bad in model.bad_channels:
@@ -263,7 +270,7 @@ class RenderedRun:
     def clean(self) -> np.ndarray:
         return self.ongoing + self.task
 
-    def recorded(self, model: SubjectModel, rng) -> np.ndarray:
+    def recorded(self, model: SubjectModel, rng: np.random.Generator) -> np.ndarray:
         data = self.clean()
         data += self.artefact
         corrupt_bad_channels(model, data, rng)
