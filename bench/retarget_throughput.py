@@ -28,6 +28,8 @@ from e2h.motion.retarget import DlsIK, RetargetSettings, scaled_targets  # noqa:
 from e2h.robot.model import RobotModel  # noqa: E402
 from e2h.robot.spec import tienkung_lite  # noqa: E402
 from e2h.synth.motion import synthesize_library  # noqa: E402
+from e2h.synth.settings import MotionSynthSettings  # noqa: E402
+from e2h.vocabulary import VocabularySettings  # noqa: E402
 
 DEFAULTS = RetargetSettings()   # the schema's motion.retarget
 
@@ -40,10 +42,10 @@ def load_clips(paths: list[Path]):
         for f in sorted(path.glob("*.bvh")) if path.is_dir() else [path]:
             clips.append(read_bvh(f, keyword=f.stem.split("_")[-1]))
     if not clips:
-        config = {"seed": 1, "vocabulary": {"words": ["walking", "running", "squatting"]},
-                  "motion": {"synth": {"variations_per_keyword": 2, "duration_s": 3.0}}}
+        synth = MotionSynthSettings(variations_per_keyword=2, duration_s=3.0)
+        words = VocabularySettings(words=("walking", "running", "squatting"), subset6=())
         with tempfile.TemporaryDirectory() as tmp:
-            clips = [read_amass(p) for p in synthesize_library(config, tmp)]
+            clips = [read_amass(p) for p in synthesize_library(synth, words, 1, tmp)]
     return clips
 
 

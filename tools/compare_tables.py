@@ -63,7 +63,8 @@ def as_number(value):
 
 def field_differences(a: Path, b: Path, tol: float) -> list[str]:
     if a.suffix == ".json":
-        left, right = dict(leaves(json.loads(a.read_text()))), dict(leaves(json.loads(b.read_text())))
+        left = dict(leaves(json.loads(a.read_text())))
+        right = dict(leaves(json.loads(b.read_text())))
     else:
         left, right = dict(tsv_leaves(a.read_text())), dict(tsv_leaves(b.read_text()))
     out = []
@@ -116,7 +117,8 @@ def main() -> int:
         else:
             within += 1
             if diffs:
-                print(f"{name}: equal but for volatile fields {sorted({generic(d) for d in diffs})}")
+                fields = sorted({generic(d) for d in diffs})
+                print(f"{name}: equal but for volatile fields {fields}")
     print(f"{len(before)} tables before, {len(after)} after: {identical} byte-identical, "
           f"{within} equal within {args.tol:g} (volatile fields aside), {len(failures)} differ")
     for line in failures:

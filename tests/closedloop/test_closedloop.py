@@ -24,6 +24,7 @@ from e2h.closedloop.summary import (
 )
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
+from e2h.synth.settings import ProtocolSettings as SynthProtocolSettings
 
 WORDS = ["running", "jumping", "walking"]
 MOTION_OF = {w: w for w in WORDS}
@@ -199,7 +200,7 @@ def test_execution_table_reads_one_controller(tmp_path):
 
 
 def test_attempt_timing_falls_back_to_the_synthetic_protocol():
-    synthetic = {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 2.0, "baseline_s": 10.0}
+    synthetic = SynthProtocolSettings(fixation_s=1.5, cue_s=0.5, speech_s=2.0, baseline_s=10.0)
     timing = attempt_timing(ProtocolSettings(cue_s=0.25), synthetic, 0.01)
     assert (timing.fixation_s, timing.cue_s, timing.thinking_s) == (1.5, 0.25, 2.0)
     assert timing.protocol_s == pytest.approx(3.75) and timing.decode_s == 0.01
@@ -226,7 +227,7 @@ def _loop_inputs(tmp_path):
 def test_closed_loop_episodes_write_every_decoder_and_controller(tmp_path):
     folder, table, latency = _loop_inputs(tmp_path)
     settings = ClosedLoopSettings(episodes_per_intent=3, budget_s=30.0)
-    synthetic = {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 1.5}
+    synthetic = SynthProtocolSettings(fixation_s=1.5, cue_s=0.5, speech_s=1.5)
 
     def run(strategy, out):
         return closed_loop_episodes(settings, "01", "6", strategy, [folder], table, latency,
@@ -260,7 +261,8 @@ def test_closed_loop_summary_writes_the_table_markdown_and_curve(tmp_path):
         paths.append(tmp_path / f"sub-{subject}.json")
         closed_loop_episodes(settings, subject, "6", "naive", [folder], table, latency,
                              lambda decoder, path: 0.02,
-                             {"fixation_s": 1.5, "cue_s": 0.5, "speech_s": 1.5}, MOTION_OF, 7,
+                             SynthProtocolSettings(fixation_s=1.5, cue_s=0.5, speech_s=1.5),
+                             MOTION_OF, 7,
                              paths[-1])
     out = tmp_path / "summary.tsv"
     metrics = closed_loop_summary(paths, 30.0, out, tmp_path / "summary.md",

@@ -3,8 +3,8 @@
 from __future__ import annotations
 
 import json
-import stat
 import shutil
+import stat
 import subprocess
 import sys
 from pathlib import Path

@@ -25,6 +25,7 @@ from e2h.control.settings import ControlSettings
 from e2h.motion.settings import GenerateSettings
 from e2h.robot.spec import robot_spec_from_config
 from e2h.settings import from_config
+from e2h.synth.settings import SynthEEGSettings
 from e2h.tracking import RunKey, log_run
 from e2h.vocabulary import VocabularySettings
 
@@ -117,6 +118,7 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     # heavy: torch and the decoders (the EEG env only)
     import torch
 
+    from e2h.decode.settings import DecoderSettings
     from e2h.decode.train import as_feature_set, inference_seconds
 
     torch.set_num_threads(1)
@@ -124,13 +126,17 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     settings = from_config(ClosedLoopSettings, config)
     features = as_feature_set(args.features)
 
+    decoder_settings = from_config(DecoderSettings, config)
+    subset6 = from_config(VocabularySettings, config).subset6
+
     def decode_seconds(decoder: str, folder: Path) -> float:
         state = torch.load(folder / "model.pt", weights_only=True)
-        return inference_seconds(features, decoder, args.vocab, config, state)
+        return inference_seconds(features, decoder, args.vocab, decoder_settings,
+                                 subset6=subset6, seed=int(config["seed"]), state=state)
 
     metrics = closed_loop_episodes(
         settings, args.subject, args.vocab, args.strategy, args.decoder_dirs, args.executions,
-        args.latency, decode_seconds, config["synth"]["eeg"]["protocol"],
+        args.latency, decode_seconds, from_config(SynthEEGSettings, config).protocol,
         from_config(VocabularySettings, config).word_motions(), int(config["seed"]), args.out)
     log_run(config, RunKey("closed_loop", subject=args.subject, vocab=args.vocab,
                            extra=(("strategy", args.strategy),)),

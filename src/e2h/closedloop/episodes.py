@@ -27,6 +27,7 @@ from e2h.closedloop.strategies import Strategy, make_strategy
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
 from e2h.io_utils import write_json
+from e2h.synth.settings import ProtocolSettings as SynthProtocolSettings
 
 log = logging.getLogger(__name__)
 
@@ -34,12 +35,12 @@ log = logging.getLogger(__name__)
 DecodeSeconds = Callable[[str, Path], float]
 
 
-def attempt_timing(protocol: ProtocolSettings, synthetic: Mapping[str, float],
+def attempt_timing(protocol: ProtocolSettings, synthetic: SynthProtocolSettings,
                    decode_s: float) -> AttemptTiming:
     """The attempt's fixed parts: ``closedloop.protocol`` keys, falling back to the synthetic
     protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s."""
-    fallback = {"fixation_s": synthetic["fixation_s"], "cue_s": synthetic["cue_s"],
-                "thinking_s": synthetic["speech_s"]}
+    fallback = {"fixation_s": synthetic.fixation_s, "cue_s": synthetic.cue_s,
+                "thinking_s": synthetic.speech_s}
     values = {k: float(getattr(protocol, k) if getattr(protocol, k) is not None else v)
               for k, v in fallback.items()}
     return AttemptTiming(decode_s=float(decode_s), **values)
@@ -80,7 +81,7 @@ def read_latency(path: Path) -> dict[str, float]:
 def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                          strategy_name: str, decoder_dirs: Sequence[Path],
                          executions_path: Path, latency_path: Path,
-                         decode_seconds: DecodeSeconds, synthetic_protocol: Mapping[str, float],
+                         decode_seconds: DecodeSeconds, synthetic_protocol: SynthProtocolSettings,
                          motion_of: Mapping[str, str], seed: int, out: Path
                          ) -> dict[str, float]:
     """Every decoder × controller's episodes; the result JSON ``out`` (summary, timing,

@@ -2,18 +2,18 @@
 
 :class:`MotionSettings` mirrors ``motion`` (sources, readers, batching) with the subsections
 nested; each subsection is also a section of its own, so a command builds just the one it needs
-(``from_config(RetargetSettings, config)``). ``motion.synth`` (the synthetic library) belongs to
-:mod:`e2h.synth` and is kept here as a plain mapping. Light on purpose: :mod:`e2h.motion.sources`
-imports it when Snakemake builds the DAG.
+(``from_config(RetargetSettings, config)``). ``motion.synth`` (the synthetic library) is
+:class:`e2h.synth.settings.MotionSynthSettings`, nested here. Light on purpose:
+:mod:`e2h.motion.sources` imports it when Snakemake builds the DAG.
 """
 
 from __future__ import annotations
 
 from collections.abc import Mapping
 from dataclasses import dataclass, field
-from typing import Any
 
 from e2h.settings import section
+from e2h.synth.settings import MotionSynthSettings
 
 
 @section("motion.retarget")
@@ -127,7 +127,7 @@ class MotionSettings:
     bvh_stature_m: float = 1.55
     bvh_up_axis: str = "y"
     batch_size: int = 16
-    synth: Mapping[str, Any] = field(default_factory=dict)  # e2h.synth's section
+    synth: MotionSynthSettings = field(default_factory=MotionSynthSettings)  # e2h.synth's
     retarget: RetargetSettings = field(default_factory=RetargetSettings)
     features: FeaturesSettings = field(default_factory=FeaturesSettings)
     tokenizer: TokenizerSettings = field(default_factory=TokenizerSettings)

@@ -20,6 +20,7 @@ from e2h.errors import E2HInputError
 from e2h.motion.settings import GenerateSettings, MotionSettings
 from e2h.settings import from_config
 from e2h.synth.motion import GENERATORS, clip_names, library_keywords
+from e2h.synth.settings import MotionSynthSettings
 from e2h.vocabulary import VocabularySettings
 
 
@@ -45,7 +46,8 @@ def motion_clips(config: Mapping[str, Any], synth_dir: Path) -> dict[str, ClipSo
     """
     motion = from_config(MotionSettings, config)
     if motion.source == "synthetic":
-        clips = synthetic_clips(clip_names(config), synth_dir)
+        clips = synthetic_clips(clip_names(motion.synth, from_config(VocabularySettings, config)),
+                                synth_dir)
     else:
         clips = recorded_clips(motion)
     check_word_motions(motion.source, from_config(VocabularySettings, config).word_motions(),
@@ -141,7 +143,8 @@ def _bvh_clips(motion: MotionSettings) -> dict[str, ClipSource]:
 def generation_keywords(config: Mapping[str, Any]) -> list[str]:
     """The keywords motion is generated for: ``motion.synth.keywords``, else the motions the
     vocabulary's words map to (``vocabulary.motion``), as for the synthetic library."""
-    return library_keywords(config)
+    return library_keywords(from_config(MotionSynthSettings, config),
+                            from_config(VocabularySettings, config))
 
 
 def generated_names(config: Mapping[str, Any]) -> list[str]:
