@@ -2,7 +2,7 @@
 
 One command group per stage, named like its rule file (``workflow/rules/<stage>.smk``) and its
 package (``src/e2h/<stage>/``). Each stage's ``commands`` module contributes its actions through
-``register(subparsers)``; :data:`STAGES` is the only place that names them. Only the chosen
+``register(subparsers)``; :data:`STAGES` is the only place that names the stages. Only the chosen
 stage's commands are imported, so a job pays for its own stage's libraries alone.
 """
 
@@ -22,21 +22,15 @@ from e2h.tracking import mark_job_start
 # of the MLflow run(s) the command logs.
 STARTED = time.time()
 
-# stage → (one-line help, the modules that register its actions)
-STAGES: dict[str, tuple[str, tuple[str, ...]]] = {
-    "synth": ("synthetic data: EEG as BIDS, keyword motion as AMASS npz",
-              ("e2h.synth.commands",)),
-    "eeg": ("EEG dataset report, preprocessing (line noise, reference, ICA + ICLabel)",
-            ("e2h.eeg.commands",)),
-    "decode": ("wavelet features, cross-validated keyword decoders, accuracy table",
-               ("e2h.decode.commands",)),
-    "motion": ("motion library, retargeting, generation (tokenizer + LM), the motion judge",
-               ("e2h.motion.commands",)),
-    "control": ("physics check, feasible references, AMP policies, evaluation, renders",
-                ("e2h.control.commands",)),
-    "closedloop": ("executions, closed-loop episodes, summary and report section",
-                   ("e2h.closedloop.commands",)),
-    "report": ("per-subject and across-subject HTML reports", ("e2h.report.commands",)),
+# stage → one-line help. A stage's actions are registered by ``e2h.<stage>.commands``.
+STAGES: dict[str, str] = {
+    "synth": "synthetic data: EEG as BIDS, keyword motion as AMASS npz",
+    "eeg": "EEG dataset report, preprocessing (line noise, reference, ICA + ICLabel)",
+    "decode": "wavelet features, cross-validated keyword decoders, accuracy table",
+    "motion": "motion library, retargeting, generation (tokenizer + LM), the motion judge",
+    "control": "physics check, feasible references, AMP policies, evaluation, renders",
+    "closedloop": "executions, closed-loop episodes, summary and report section",
+    "report": "per-subject and across-subject HTML reports",
 }
 
 
@@ -45,12 +39,11 @@ def build_parser(stage: str | None = None) -> argparse.ArgumentParser:
     parser = argparse.ArgumentParser(prog="e2h", description=__doc__.splitlines()[0])
     parser.add_argument("-v", "--verbose", action="store_true", help="debug logging")
     stages = parser.add_subparsers(dest="stage", required=True, metavar="STAGE")
-    for name, (summary, modules) in STAGES.items():
+    for name, summary in STAGES.items():
         stage_parser = stages.add_parser(name, help=summary, description=summary)
         actions = stage_parser.add_subparsers(dest="action", required=True, metavar="ACTION")
         if stage is None or stage == name:
-            for module in modules:
-                importlib.import_module(module).register(actions)
+            importlib.import_module(f"e2h.{name}.commands").register(actions)
     return parser
 
 

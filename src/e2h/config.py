@@ -169,28 +169,20 @@ def _check_cross_field(config: dict[str, Any]) -> None:
     outside = [w for w in config["vocabulary"]["subset6"] if w not in words]
     if outside:
         raise ConfigError(f"config key vocabulary.subset6: {outside} not in vocabulary.words")
-    stray = sorted(set(config["vocabulary"].get("motion") or {}) - set(words))
+    stray = sorted(set(config["vocabulary"]["motion"]) - set(words))
     if stray:
         raise ConfigError(f"config key vocabulary.motion: {stray} not in vocabulary.words")
-    eeg = config.get("synth", {}).get("eeg", {})
-    iti = eeg.get("protocol", {}).get("iti_s")
-    if iti and iti[0] > iti[1]:
+    eeg = config["synth"]["eeg"]  # validated: the schema filled every default
+    iti = eeg["protocol"]["iti_s"]
+    if iti[0] > iti[1]:
         raise ConfigError(f"config key synth.eeg.protocol.iti_s: min {iti[0]} > max {iti[1]}")
-    for key in ("snr_db_range",):
-        lo_hi = eeg.get("signal", {}).get(key)
-        if lo_hi and lo_hi[0] > lo_hi[1]:
-            raise ConfigError(f"config key synth.eeg.signal.{key}: min {lo_hi[0]} > max {lo_hi[1]}")
-    for lo, hi in eeg.get("signal", {}).get("bands_hz", []):
+    lo_hi = eeg["signal"]["snr_db_range"]
+    if lo_hi[0] > lo_hi[1]:
+        raise ConfigError(f"config key synth.eeg.signal.snr_db_range: min {lo_hi[0]} > max "
+                          f"{lo_hi[1]}")
+    for lo, hi in eeg["signal"]["bands_hz"]:
         if lo >= hi:
             raise ConfigError(f"config key synth.eeg.signal.bands_hz: band [{lo}, {hi}] is empty")
-
-
-def word_motions(config: Mapping[str, Any]) -> dict[str, str]:
-    """Vocabulary word → the motion keyword the robot performs for it (``vocabulary.motion``;
-    a word it does not name maps to itself)."""
-    vocabulary = config["vocabulary"]
-    mapping = vocabulary.get("motion") or {}
-    return {word: mapping.get(word, word) for word in vocabulary["words"]}
 
 
 def config_hash(config: Mapping[str, Any]) -> str:
