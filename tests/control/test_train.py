@@ -24,8 +24,9 @@ from e2h.robot.spec import robot_spec_from_config, tienkung_lite
 from e2h.settings import from_config
 
 TINY = {"seed": 5, "robot": {},
-        "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving"]},
-        "control": {"ppo": {"total_timesteps": 256, "n_envs": 2, "n_steps": 64,
+        "vocabulary": {"words": ["waving", "clapping"], "subset6": ["waving", "clapping"]},
+        "control": {"keywords": ["waving"],
+                    "ppo": {"total_timesteps": 256, "n_envs": 2, "n_steps": 64,
                             "batch_size": 64, "n_epochs": 1, "net_arch": [32, 32]},
                     "amp": {"hidden": [32, 32], "batch_size": 64, "epochs": 1},
                     "feasibility": {"passes": 2}}}

@@ -148,7 +148,8 @@ def test_cli_reports_bad_input_as_one_line(decoder_dirs, tmp_path, capsys):
     broken = tmp_path / "conformer"
     shutil.copytree(decoder_dirs["dirs"][0], broken)
     (broken / "metrics.json").unlink()
-    code = main(["decode", "report", "--config-json", "{}", "--subject", "01",
+    minimal = json.dumps({"vocabulary": {"words": ["a", "b"], "subset6": ["a", "b"]}})
+    code = main(["decode", "report", "--config-json", minimal, "--subject", "01",
                  "--decoder-dirs", str(broken), "--out", str(tmp_path / "out")])
     assert code == 2
     assert f"{broken / 'metrics.json'}: metrics.json: missing" in capsys.readouterr().err

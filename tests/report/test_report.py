@@ -18,7 +18,8 @@ from e2h.closedloop.summary import (
 from e2h.report.subject import build_subject_report
 from e2h.reporting import ReportFragment, section_ids
 
-CONFIG = {"seed": 1}
+CONFIG = {"seed": 1,
+          "vocabulary": {"words": ["walking", "waving"], "subset6": ["walking", "waving"]}}
 
 
 def _fragment(folder, title, order, text):

@@ -39,8 +39,8 @@ def test_generate_motion_cli_refuses_unknown_text(models, tmp_path):
                | {"normalizer": models["normalizer"].state()}, tok)
     torch.save(lm_state(models["lm"], models["vocab"],
                         LMTraining.from_settings(LMSettings())), lm)
-    config = json.dumps({"seed": 1, "vocabulary": {"words": ["running"]},
-                         "motion": {"generate": {}}})
+    config = json.dumps({"seed": 1, "vocabulary": {"words": ["running", "walking"],
+                                                   "subset6": ["running", "walking"]}})
     done = subprocess.run([sys.executable, "-m", "e2h.cli", "motion", "generate", "--config-json",
                            config, "--tokenizer", str(tok), "--lm", str(lm), "--out-dir",
                            str(tmp_path / "gen"), "--text", "a person is flying"],
