@@ -574,7 +574,7 @@ properties:
           train_variations_per_keyword: {description: Synthetic training clips per keyword drawn for the generation models (their own seed stream; never the library's clips)., type: integer, minimum: 0, maximum: 500, default: 12}
           library_train_fraction: {description: Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training; the rest are the held-out evaluation set., type: number, minimum: 0, maximum: 0.95, default: 0.0}
       tokenizer:
-        description: The VQ-VAE motion tokenizer (1-D conv, x4 temporal down-sampling, EMA codebook; e2h.motion.tokenizer).
+        description: The VQ-VAE motion tokenizer (1-D conv, x4 temporal down-sampling, EMA codebook; e2h.motion.generate.tokenizer).
         type: object
         default: {}
         additionalProperties: false
@@ -594,7 +594,7 @@ properties:
           rotation_weight: {description: Loss weight of the 6-D rotation channels (the inverse to joints does not use them)., type: number, minimum: 0, maximum: 100, default: 1.0}
           position_weight: {description: Weight of the joint-position loss (L1 in metres of the joints rebuilt from each window's features, root integrated; 0 = off)., type: number, minimum: 0, maximum: 1000, default: 0.0}
       lm:
-        description: The decoder-only transformer over text + motion tokens (e2h.motion.lm).
+        description: The decoder-only transformer over text + motion tokens (e2h.motion.generate.lm).
         type: object
         default: {}
         additionalProperties: false
@@ -620,7 +620,7 @@ properties:
           steps: {description: Training steps., type: integer, minimum: 1, maximum: 1000000, default: 600}
           batch_size: {description: Crops per step., type: integer, minimum: 1, maximum: 4096, default: 32}
           lr: {description: AdamW learning rate (cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 2.0e-3}
-          augment_copies: {description: 'Augmented copies of each training clip (travel speed x0.7-4, path curvature +-0.8 rad/s, torso shape; e2h.motion.judge.augment_points); 0 = off.', type: integer, minimum: 0, maximum: 50, default: 0}
+          augment_copies: {description: 'Augmented copies of each training clip (travel speed x0.7-4, path curvature +-0.8 rad/s, torso shape; e2h.motion.judge.augment.augment_points); 0 = off.', type: integer, minimum: 0, maximum: 50, default: 0}
       generate:
         description: Sampling of generated clips (results/motion/generated/{keyword}_{k}.npz).
         type: object
