@@ -496,8 +496,17 @@ properties:
         description: TSV with columns file, keyword (like INDEX.tsv); null → <bvh_root>/INDEX.tsv.
         type: [string, "null"]
         default: null
+      bvh_convention:
+        description: >
+          Joint naming convention of the BVH files: auto (chosen per file from its joint names),
+          cmu (Hips, LHipJoint, LeftUpLeg, ..., Neck1), bandai (joint_Root, Hips, UpperLeg_L,
+          ...) or mixamo (mixamorig:Hips, mixamorig:LeftUpLeg, ...; any namespace prefix);
+          e2h.motion.conventions. A file matching none stops naming the joints it lacks.
+        type: string
+        enum: [auto, cmu, bandai, mixamo]
+        default: auto
       bvh_joint_map:
-        description: BVH joint name → SMPL joint name; null uses the built-in CMU map.
+        description: BVH joint name → SMPL joint name; overrides bvh_convention; null uses the convention's map.
         type: [object, "null"]
         additionalProperties: {type: string}
         default: null

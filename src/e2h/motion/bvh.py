@@ -8,6 +8,7 @@ inferred from the rest stature (:func:`bvh_stature_units`) by :func:`e2h.motion.
 from __future__ import annotations
 
 import re
+from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -196,34 +197,99 @@ def bvh_forward_kinematics(skel: BvhSkeleton) -> tuple[np.ndarray, np.ndarray]:
     return positions, rotations
 
 
-def bvh_stature_units(skel: BvhSkeleton, up_axis: int = 1) -> float:
-    """Rest stature in file units: the straightened length of the leg chain plus the head chain.
+def rest_motion(skel: BvhSkeleton) -> np.ndarray:
+    """One frame of channel values for the rest skeleton: zero rotations, the root at the
+    origin, and every other joint's position channels at its OFFSET (files that give every
+    joint position channels, as Bandai's, repeat the offsets there)."""
+    frame = np.zeros((1, skel.motion.shape[1]))
+    column = 0
+    for j, chans in enumerate(skel.channels):
+        for k, name in enumerate(chans):
+            if name.endswith("position") and skel.parents[j] >= 0:
+                frame[0, column + k] = skel.offsets[j][_AXES[name[0]]]
+        column += len(chans)
+    return frame
 
-    The leg chain runs from the root to the lowest rest-pose End Site (the toe), the head chain to
-    the highest (the head). Bones are counted with their full length when they point mostly up or
-    down in the rest pose (so splayed rest legs, like CMU's 20-degree ones, do not shorten the
-    estimate) and skipped when mostly horizontal (the foot). scale = ``stature_m / stature``.
+
+def bvh_stature_units(skel: BvhSkeleton, up_axis: int = 1,
+                      ends: tuple[Sequence[int], Sequence[int]] | None = None) -> float:
+    """Stature in file units: the straightened length of the leg chain plus the head chain.
+
+    The leg chain runs from the lowest End Site (the toe) up to where it meets the head chain
+    (the pelvis), the head chain from there to the highest End Site (the head). Bones are counted
+    with their full length when they point mostly up or down (so splayed rest legs, like CMU's
+    20-degree ones, do not shorten the estimate) and skipped when mostly horizontal (the foot).
+    The pose read is the rest skeleton (zero rotations). Where that is not a standing pose (it
+    spans less than half the chains' length vertically, as Bandai's, whose joint frames are
+    turned), the stature is the two chains' whole length between their end *joints* (every
+    bone by its median length over the motion's frames; End Sites are left out, as exports of
+    one skeleton differ there: Bandai's normal-style files add a 10 cm head top and 5 cm toe
+    tips, its other files none), the tips chosen by their median height; ``ends`` (joints of
+    the feet, joints of the head), when given, restrict the lowest tip to End Sites below the
+    first and the highest to End Sites below the second (a waving hand is no head).
+    scale = ``stature_m / stature``.
     """
-    rest = BvhSkeleton(skel.names, skel.parents, skel.offsets, skel.channels, skel.end_sites,
-                       np.zeros((1, skel.motion.shape[1])), skel.frame_time)
-    positions, rotations = bvh_forward_kinematics(rest)
-    if not rest.end_sites:
+    if not skel.end_sites:
         raise ValueError("skeleton has no End Site")
-    tips = {j: positions[0, j] + rotations[0, j] @ off for j, off in rest.end_sites.items()}
-    lowest = min(tips, key=lambda j: tips[j][up_axis])
-    highest = max(tips, key=lambda j: tips[j][up_axis])
+    rest = BvhSkeleton(skel.names, skel.parents, skel.offsets, skel.channels, skel.end_sites,
+                       rest_motion(skel), skel.frame_time)
+    stature, extent, total = _chain_stature(skel, *bvh_forward_kinematics(rest), up_axis)
+    if extent >= 0.5 * total:
+        return stature
+    return _chain_stature(skel, *bvh_forward_kinematics(skel), up_axis, ends,
+                          end_sites=False)[2]
 
-    def vertical_length(joint: int, tip_offset: np.ndarray) -> float:
-        bones = [tip_offset]
-        while joint > 0:
-            bones.append(skel.offsets[joint])
+
+def _below(skel: BvhSkeleton, joints: Sequence[int]) -> set[int]:
+    """End-Site joints at or below any of ``joints``."""
+    out = set()
+    for j in skel.end_sites:
+        k = j
+        while k >= 0 and k not in joints:
+            k = skel.parents[k]
+        if k >= 0:
+            out.add(j)
+    return out
+
+
+def _chain_stature(skel: BvhSkeleton, positions: np.ndarray, rotations: np.ndarray,
+                   up_axis: int, ends: tuple[Sequence[int], Sequence[int]] | None = None,
+                   end_sites: bool = True) -> tuple[float, float, float]:
+    """(stature, vertical extent of the two tips, total chain length) of a pose (T, J, 3);
+    ``end_sites``: count the End Site bones."""
+    tips = {j: positions[:, j] + np.einsum("tij,j->ti", rotations[:, j], off)
+            for j, off in skel.end_sites.items()}
+    height = {j: float(np.median(t[:, up_axis])) for j, t in tips.items()}
+    low, high = (_below(skel, e) for e in ends) if ends else (set(height), set(height))
+    lowest = min(low or height, key=height.get)
+    highest = max(high or height, key=height.get)
+
+    def ancestors(joint: int) -> list[int]:
+        chain = [joint]
+        while skel.parents[chain[-1]] >= 0:
+            chain.append(skel.parents[chain[-1]])
+        return chain
+
+    above = ancestors(highest)
+    meet = next(j for j in ancestors(lowest) if j in above)
+
+    def chain_lengths(joint: int) -> tuple[float, float]:
+        bones = [tips[joint] - positions[:, joint]] if end_sites else []
+        while joint != meet:
+            bones.append(positions[:, joint] - positions[:, skel.parents[joint]])
             joint = skel.parents[joint]
-        lengths = [np.linalg.norm(b) for b in bones]
-        return float(sum(n for b, n in zip(bones, lengths, strict=True)
-                         if n > 0 and abs(b[up_axis]) >= 0.5 * n))
+        vertical = total = 0.0
+        for bone in bones:
+            norms = np.linalg.norm(bone, axis=-1)
+            length = float(np.median(norms))
+            total += length
+            share = np.abs(bone[:, up_axis]) / np.maximum(norms, 1e-12)
+            if length > 0 and np.median(share) >= 0.5:
+                vertical += length
+        return vertical, total
 
-    return (vertical_length(lowest, rest.end_sites[lowest])
-            + vertical_length(highest, rest.end_sites[highest]))
+    (v_low, t_low), (v_high, t_high) = chain_lengths(lowest), chain_lengths(highest)
+    return v_low + v_high, height[highest] - height[lowest], t_low + t_high
 
 
 def drop_reference_frame(positions: np.ndarray, factor: float = 5.0) -> int:

@@ -4,8 +4,8 @@ BVH: any joint hierarchy and rotation channel order (e.g. CMU's ``Zrotation Yrot
 Xrotation``); rotations compose in channel order (intrinsic, as BVH specifies). Y-up files are
 turned z-up. Lengths are converted to metres by inferring the scale from the skeleton's rest
 stature (see :func:`e2h.motion.bvh.bvh_stature_units`), never from a fixed unit; the parser is
-:mod:`e2h.motion.bvh`. :data:`CMU_TO_SMPL` maps CMU joint names to SMPL joints; another skeleton
-passes its own map.
+:mod:`e2h.motion.bvh`. The joint naming convention (CMU, Bandai, Mixamo) is chosen from the
+file's joint names (:mod:`e2h.motion.conventions`); another skeleton passes its own map.
 """
 
 from __future__ import annotations
@@ -31,22 +31,13 @@ from e2h.motion.bvh import (
     drop_reference_frame,
     parse_bvh,
 )
+from e2h.motion.conventions import AUTO, CMU, choose_convention
 from e2h.motion.settings import MotionSettings
 
 TARGET_FPS = 30.0
 
-# CMU (31-joint BVH) → SMPL joint. SMPL joints without a CMU counterpart are filled in by
-# :func:`_fill_unmapped` (hands: extrapolated from forearms when there is no finger joint).
-CMU_TO_SMPL: dict[str, str] = {
-    "Hips": "pelvis", "LeftUpLeg": "left_hip", "RightUpLeg": "right_hip",
-    "LeftLeg": "left_knee", "RightLeg": "right_knee", "LeftFoot": "left_ankle",
-    "RightFoot": "right_ankle", "LeftToeBase": "left_foot", "RightToeBase": "right_foot",
-    "Spine": "spine1", "Spine1": "spine2", "Neck": "spine3", "Neck1": "neck", "Head": "head",
-    "LeftShoulder": "left_collar", "RightShoulder": "right_collar", "LeftArm": "left_shoulder",
-    "RightArm": "right_shoulder", "LeftForeArm": "left_elbow", "RightForeArm": "right_elbow",
-    "LeftHand": "left_wrist", "RightHand": "right_wrist", "LeftHandIndex1": "left_hand",
-    "RightHandIndex1": "right_hand",
-}
+# CMU (31-joint BVH) → SMPL joint (the ``cmu`` convention's map; kept importable here).
+CMU_TO_SMPL: dict[str, str] = dict(CMU.joint_map)
 
 # Y-up files (BVH, SMPL native) → z-up world; the same cyclic axis permutation as SMPL's.
 YUP_TO_ZUP = SMPL_TO_ZUP
@@ -108,45 +99,66 @@ def read_amass(path: Path | str, keyword: str | None = None, smpl_model_dir: Pat
 
 def read_bvh(path: Path | str, keyword: str, joint_map: Mapping[str, str] | None = None,
              stature_m: float = 1.55, up_axis: str = "y",
-             target_fps: float = TARGET_FPS) -> MotionClip:
+             target_fps: float = TARGET_FPS, convention: str = AUTO) -> MotionClip:
     """Read a BVH into a clip: SMPL joints (metres, z-up) at ``target_fps``.
 
     Args:
-        joint_map: BVH joint name → SMPL joint name (default :data:`CMU_TO_SMPL`).
-        stature_m: the subject's stature as :func:`bvh_stature_units` measures it (sole to the
-            head End Site), metres; the length unit is inferred as ``stature_m / stature``.
+        joint_map: BVH joint name → SMPL joint name; None: the ``convention``'s map.
+        stature_m: the subject's stature (sole to the head top), metres; the length unit is
+            inferred as ``stature_m · covers / stature`` from the skeleton's stature in file
+            units (:func:`bvh_stature_units`) and the share of the stature its chain covers
+            (:attr:`e2h.motion.conventions.Convention.stature_covers`).
             A leading reference (T-pose) frame is dropped (:func:`drop_reference_frame`).
         up_axis: the file's up axis, "y" (turned z-up) or "z".
+        convention: ``auto`` (chosen from the joint names, :func:`choose_convention`) or
+            ``cmu``, ``bandai``, ``mixamo``.
+
+    Raises:
+        E2HInputError: a malformed file, or a skeleton no convention (or the given one, or the
+            joint map) matches, naming the file and the joints it lacks.
     """
     path = Path(path)
     skel = parse_bvh(path)
-    joint_map = dict(joint_map or CMU_TO_SMPL)
+    chosen, mapping = choose_convention(path, skel.names, convention, joint_map)
     index = {name: j for j, name in enumerate(skel.names)}
-    missing = [n for n, smpl in joint_map.items()
-               if n not in index and smpl not in ("left_hand", "right_hand")]
-    if missing:
-        raise E2HInputError(path, "HIERARCHY", f"joints {missing} of the joint map not in file")
     positions, rotations = bvh_forward_kinematics(skel)
     skip = drop_reference_frame(positions)
     positions, rotations = positions[skip:], rotations[skip:]
-    stature = bvh_stature_units(skel, up_axis=1 if up_axis == "y" else 2)
+    ends = ([index[n] for n, s in mapping.items() if s.endswith(("_ankle", "_foot"))],
+            [index[n] for n, s in mapping.items() if s == "head"])
+    stature = bvh_stature_units(skel, up_axis=1 if up_axis == "y" else 2, ends=ends)
     if stature <= 0:
         raise E2HInputError(path, "OFFSET", "skeleton has zero height")
-    scale = stature_m / stature
+    scale = stature_m * chosen.stature_covers / stature
     to_world = YUP_TO_ZUP if up_axis == "y" else np.eye(3)
     joints = np.full((positions.shape[0], len(SMPL_JOINTS), 3), np.nan)
-    for bvh_name, smpl_name in joint_map.items():
-        if bvh_name in index:
-            joints[:, JOINT_INDEX[smpl_name]] = positions[:, index[bvh_name]] @ to_world.T * scale
+    for bvh_name, smpl_name in mapping.items():
+        joints[:, JOINT_INDEX[smpl_name]] = positions[:, index[bvh_name]] @ to_world.T * scale
     _fill_unmapped(joints)
-    root = index[next(n for n, s in joint_map.items() if s == "pelvis")]
-    # BVH rest frames face +z with y up and x to the body's left, like SMPL's: the same
-    # permutation gives the robot-convention body frame (x forward, y left, z up).
-    root_rot = Rotation.from_matrix(to_world @ rotations[:, root] @ to_world.T)
+    if chosen.root_from == "joints":
+        root_rot = pelvis_rotation(joints)
+    else:
+        root = index[next(n for n, s in mapping.items() if s == "pelvis")]
+        # BVH rest frames face +z with y up and x to the body's left, like SMPL's: the same
+        # permutation gives the robot-convention body frame (x forward, y left, z up).
+        root_rot = Rotation.from_matrix(to_world @ rotations[:, root] @ to_world.T)
     clip = MotionClip(joints=joints, root_pos=joints[:, 0].copy(), root_quat=_wxyz(root_rot),
                       fps=1.0 / skel.frame_time, keyword=keyword, name=path.stem,
-                      source=f"bvh:{path} unit={scale:.5f}m")
+                      source=f"bvh:{path} convention={chosen.name} unit={scale:.5f}m")
     return resample(clip, target_fps)
+
+
+def pelvis_rotation(joints: np.ndarray) -> Rotation:
+    """The pelvis orientation of joints (T, 24, 3) z-up in the body frame convention (x forward,
+    y left, z up): y along the hip line (right → left hip), z along pelvis → spine1 made
+    orthogonal to it, x = y × z."""
+    left = joints[:, JOINT_INDEX["left_hip"]] - joints[:, JOINT_INDEX["right_hip"]]
+    up = joints[:, JOINT_INDEX["spine1"]] - joints[:, JOINT_INDEX["pelvis"]]
+    y = left / np.maximum(np.linalg.norm(left, axis=1, keepdims=True), 1e-12)
+    z = up - np.sum(up * y, axis=1, keepdims=True) * y
+    z /= np.maximum(np.linalg.norm(z, axis=1, keepdims=True), 1e-12)
+    x = np.cross(y, z)
+    return Rotation.from_matrix(np.stack([x, y, z], axis=2))
 
 
 def _fill_unmapped(joints: np.ndarray) -> None:
@@ -169,9 +181,11 @@ def _fill_unmapped(joints: np.ndarray) -> None:
 
 
 def read_configured_bvh(path: Path | str, keyword: str, motion: MotionSettings) -> MotionClip:
-    """:func:`read_bvh` with the configured joint map, stature and up axis (``motion.bvh_*``)."""
+    """:func:`read_bvh` with the configured convention, joint map, stature and up axis
+    (``motion.bvh_*``)."""
     return read_bvh(path, keyword=keyword, joint_map=motion.bvh_joint_map,
-                    stature_m=float(motion.bvh_stature_m), up_axis=motion.bvh_up_axis)
+                    stature_m=float(motion.bvh_stature_m), up_axis=motion.bvh_up_axis,
+                    convention=motion.bvh_convention)
 
 
 def read_source(path: Path | str, kind: str, keyword: str, motion: MotionSettings

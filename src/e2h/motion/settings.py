@@ -123,6 +123,7 @@ class MotionSettings:
     amass_keywords: Mapping[str, str | tuple[str, ...]] = field(default_factory=dict)
     bvh_root: str | None = None
     bvh_index: str | None = None
+    bvh_convention: str = "auto"
     bvh_joint_map: Mapping[str, str] | None = None
     bvh_stature_m: float = 1.55
     bvh_up_axis: str = "y"
