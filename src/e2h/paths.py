@@ -168,10 +168,21 @@ class WorkflowPaths:
     def retarget_summary(self) -> Path:
         return self.motion_dir / "retarget_summary.tsv"
 
+    @property
+    def library_summary(self) -> Path:
+        """Per keyword its recorded (train / held-out) and synthetic clips; the per-clip
+        provenance table is ``library_clips.tsv`` beside it."""
+        return self.motion_dir / "library_summary.tsv"
+
+    @property
+    def library_clips_table(self) -> Path:
+        return self.motion_dir / "library_clips.tsv"
+
     def motion_targets(self, clips: list[str]) -> list[Path]:
-        """Final motion outputs: robot clips, per-clip metrics and figures, the summary."""
+        """Final motion outputs: robot clips, per-clip metrics and figures, the summaries."""
         return ([self.robot_clip(c) for c in clips] + [self.retarget_metrics(c) for c in clips]
-                + [self.retarget_figure(c) for c in clips] + [self.retarget_summary])
+                + [self.retarget_figure(c) for c in clips]
+                + [self.retarget_summary, self.library_summary, self.library_clips_table])
 
     # --- motion generation (keyword → human motion → robot) ----------------------------------
     @property

@@ -68,6 +68,29 @@ for _batch, _clips in MOTION_BATCHES.items():
             "e2h motion retarget --config-json {params.cfg} --batch {params.batch} > {log} 2>&1"
 
 
+rule library_summary:
+    input:
+        [PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
+    output:
+        summary=report(PATHS.library_summary, category="Motion", subcategory="Library"),
+        clips=PATHS.library_clips_table,
+    params:
+        cfg=stage_config("vocabulary", "motion"),
+    log:
+        "logs/library_summary.log",
+    benchmark:
+        "benchmarks/library_summary.tsv"
+    threads: 1
+    resources:
+        mem_mb=500,
+        runtime=10,
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h motion library-summary --config-json {params.cfg} --library {input}"
+        " --out {output.summary} --clips-out {output.clips} > {log} 2>&1"
+
+
 rule retarget_summary:
     input:
         [PATHS.retarget_metrics(c) for c in sorted(MOTION_CLIPS)],

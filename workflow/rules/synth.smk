@@ -57,9 +57,7 @@ rule synthesize_eeg_dataset:
 
 rule synthesize_motion:
     output:
-        [MOTION_CLIPS[c].path for c in sorted(MOTION_CLIPS)]
-        if config["motion"]["source"] == "synthetic"
-        else [],
+        [MOTION_CLIPS[c].path for c in sorted(MOTION_CLIPS) if MOTION_CLIPS[c].synthetic],
     params:
         cfg=stage_config("vocabulary", "motion"),
         out_dir=PATHS.synth_motion_dir,

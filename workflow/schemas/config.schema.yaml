@@ -462,6 +462,75 @@ properties:
         type: string
         enum: [synthetic, amass, bvh]
         default: synthetic
+      sources:
+        description: >
+          The motion library's sources (e2h.motion.sources): a list of the synthetic generator
+          ({kind: synthetic}) and any number of BVH folders / AMASS roots, each with an index TSV
+          (file, keyword; or content mapped to keywords by content_keywords; style). Recorded
+          clips are used for every keyword they have; the synthetic generator, where listed,
+          fills only the keywords without recorded clips. null → the one source of
+          motion.source and its amass_* / bvh_* keys. results/motion/library_summary.tsv lists
+          per keyword its recorded and synthetic clips.
+        type: [array, "null"]
+        default: null
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            kind:
+              description: synthetic (the procedural library), bvh (a BVH folder) or amass (AMASS npz files).
+              type: string
+              enum: [synthetic, bvh, amass]
+              default: bvh
+            name:
+              description: "The source's name in the clips' provenance and names (bvh/amass clips are <name>_<file stem>); null → synthetic, or the root folder's name."
+              type: [string, "null"]
+              default: null
+            root:
+              description: Folder of the source's files (bvh, amass).
+              type: [string, "null"]
+              default: null
+            index:
+              description: "TSV with a file column (relative to root) and the keyword (or content) column; null → <root>/INDEX.tsv (amass without one → globs). Rows without a keyword are not used."
+              type: [string, "null"]
+              default: null
+            keyword_column: {description: Index column holding a clip's motion keyword., type: string, default: keyword}
+            content_column: {description: Index column holding a clip's content (what the take shows; Bandai's walk, dash, bye ...)., type: string, default: content}
+            content_keywords:
+              description: "Content → motion keyword (e.g. {dash: running, bye: waving}); when given it replaces the keyword column and contents it does not name are not used."
+              type: object
+              additionalProperties: {type: string}
+              default: {}
+            style_column: {description: Index column holding a clip's style (provenance; e.g. Bandai's 15 styles)., type: string, default: style}
+            globs:
+              description: "amass without an index: keyword → file glob(s) relative to root, like motion.amass_keywords."
+              type: object
+              additionalProperties:
+                oneOf:
+                  - {type: string}
+                  - {type: array, items: {type: string}, minItems: 1}
+              default: {}
+            convention: {description: BVH joint naming convention (as motion.bvh_convention)., type: string, enum: [auto, cmu, bandai, mixamo], default: auto}
+            joint_map:
+              description: BVH joint name → SMPL joint name; overrides convention.
+              type: [object, "null"]
+              additionalProperties: {type: string}
+              default: null
+            stature_m: {description: Stature the BVH bodies are scaled to (as motion.bvh_stature_m)., type: number, minimum: 0.5, maximum: 2.5, default: 1.55}
+            up_axis: {description: Up axis of the BVH files., type: string, enum: [y, z], default: y}
+            held_out:
+              description: >
+                The split by take: all (every clip is held out, e.g. the 7 CMU clips), none (every
+                clip trains) or a list of values of the held_out_by column whose clips are held out
+                (e.g. Bandai styles); held-out clips are never trained on. null → the clips are split
+                by motion.features.library_train_fraction.
+              oneOf:
+                - {type: "null"}
+                - {type: string, enum: [all, none]}
+                - {type: array, items: {type: string}}
+              default: null
+            held_out_by: {description: Index column whose values held_out lists (style, file, content ...)., type: string, default: style}
+            licence: {description: "The data's licence, recorded in a motion release's manifest (e.g. CC BY-NC 4.0); null → see the source's LICENSE / SOURCE.md.", type: [string, "null"], default: null}
       keywords:
         description: >
           Only clips of these keywords (AMASS/BVH sources; the synthetic library uses

@@ -7,14 +7,18 @@ Common clip (``results/motion/library/{clip}.npz``), all float64 unless stated:
 * ``root_pos`` (T, 3): pelvis position, metres;
 * ``root_quat`` (T, 4): pelvis orientation, quaternion **wxyz**, of a body frame with x forward,
   y left, z up (identity = standing upright facing +x);
-* ``fps``: frame rate (30 after resampling); ``keyword``, ``name``, ``source`` (strings).
+* ``fps``: frame rate (30 after resampling); ``keyword``, ``name``, ``source`` (strings);
+* ``provenance`` (optional): a JSON object of strings, where the clip came from (``source``
+  name, ``kind`` synthetic/bvh/amass, ``file``, ``content``, ``style``) and its ``split``
+  (``train``, ``heldout`` or ``""``: see :mod:`e2h.motion.sources`).
 
 Also the AMASS npz writer (the synthetic motion library is written in that format).
 """
 
 from __future__ import annotations
 
-from dataclasses import dataclass
+import json
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -35,6 +39,7 @@ class MotionClip:
     keyword: str
     name: str
     source: str = ""
+    provenance: dict[str, str] = field(default_factory=dict)
 
     @property
     def n_frames(self) -> int:
@@ -46,7 +51,8 @@ def save_clip(clip: MotionClip, path: Path | str) -> None:
     with atomic_path(path) as tmp:
         np.savez(tmp, joints=clip.joints, root_pos=clip.root_pos, root_quat=clip.root_quat,
                  fps=np.float64(clip.fps), keyword=np.str_(clip.keyword),
-                 name=np.str_(clip.name), source=np.str_(clip.source))
+                 name=np.str_(clip.name), source=np.str_(clip.source),
+                 provenance=np.str_(json.dumps(clip.provenance, sort_keys=True)))
 
 
 def load_clip(path: Path | str) -> MotionClip:
@@ -62,7 +68,20 @@ def load_clip(path: Path | str) -> MotionClip:
                       root_quat=np.asarray(data["root_quat"], dtype=np.float64),
                       fps=float(data["fps"]), keyword=str(data["keyword"]),
                       name=str(data["name"]) if "name" in data else Path(path).stem,
-                      source=str(data["source"]) if "source" in data else "")
+                      source=str(data["source"]) if "source" in data else "",
+                      provenance=_provenance(path, data))
+
+
+def _provenance(path: Path | str, data: dict[str, np.ndarray]) -> dict[str, str]:
+    if "provenance" not in data:
+        return {}
+    try:
+        value = json.loads(str(data["provenance"]))
+    except json.JSONDecodeError:
+        value = None
+    if not isinstance(value, dict):
+        raise E2HInputError(path, "provenance", "not a JSON object")
+    return {str(k): str(v) for k, v in value.items()}
 
 
 def load_npz(path: Path | str) -> dict[str, np.ndarray]:

@@ -17,7 +17,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from e2h.cli_args import add_config_argument, config_from_json
-from e2h.motion.library import import_clips
+from e2h.motion.library import import_clips, library_summary
 from e2h.motion.settings import (
     FeaturesSettings,
     GenerateSettings,
@@ -57,6 +57,14 @@ def _register_library(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--batch", required=True,
                    help="batch label (bNNN) of e2h.motion.sources.clip_batches")
     p.set_defaults(func=run_retarget)
+
+    p = subparsers.add_parser("library-summary", help="per keyword the recorded and synthetic "
+                              "clips of the library, and each clip's provenance and split")
+    add_config_argument(p)
+    p.add_argument("--library", required=True, type=Path, nargs="+", help="library clip npz")
+    p.add_argument("--out", required=True, type=Path, help="library_summary.tsv")
+    p.add_argument("--clips-out", required=True, type=Path, help="library_clips.tsv")
+    p.set_defaults(func=run_library_summary)
 
     p = subparsers.add_parser("retarget-summary", help="per-clip metrics → summary table")
     add_config_argument(p)
@@ -168,6 +176,13 @@ def run_import_motion(args: argparse.Namespace) -> int:
                     "inputs": " ".join(str(clips[n].path) for n in names),
                     "outputs": " ".join(str(paths.motion_library_clip(n)) for n in names)},
             metrics={"n_clips": len(names), "n_frames": frames})
+    return 0
+
+
+def run_library_summary(args: argparse.Namespace) -> int:
+    totals = library_summary(args.library, args.out, args.clips_out)
+    log_run(args.config, RunKey(stage="library_summary"), metrics=totals,
+            artifacts=[args.out, args.clips_out])
     return 0
 
 

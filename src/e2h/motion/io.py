@@ -32,7 +32,7 @@ from e2h.motion.bvh import (
     parse_bvh,
 )
 from e2h.motion.conventions import AUTO, CMU, choose_convention
-from e2h.motion.settings import MotionSettings
+from e2h.motion.settings import MotionSettings, SourceSettings
 
 TARGET_FPS = 30.0
 
@@ -188,13 +188,17 @@ def read_configured_bvh(path: Path | str, keyword: str, motion: MotionSettings) 
                     convention=motion.bvh_convention)
 
 
-def read_source(path: Path | str, kind: str, keyword: str, motion: MotionSettings
-                ) -> MotionClip:
+def read_source(path: Path | str, kind: str, keyword: str, source: SourceSettings | None,
+                motion: MotionSettings) -> MotionClip:
     """A source clip (``kind`` ``amass`` or ``bvh``, see :class:`e2h.motion.sources.ClipSource`)
-    read with the configured readers."""
+    read with the readers of its ``source`` (None: the synthetic library, read as AMASS)."""
     if kind == "amass":
         return read_amass(path, keyword=keyword, smpl_model_dir=motion.smpl_model_dir)
-    return read_configured_bvh(path, keyword, motion)
+    if source is None:
+        return read_configured_bvh(path, keyword, motion)
+    return read_bvh(path, keyword=keyword, joint_map=source.joint_map,
+                    stature_m=float(source.stature_m), up_axis=source.up_axis,
+                    convention=source.convention)
 
 
 # --- resampling -------------------------------------------------------------------------------

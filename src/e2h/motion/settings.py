@@ -110,6 +110,29 @@ class GenerateSettings:
     max_tokens: int = 60
 
 
+@dataclass(frozen=True, kw_only=True)
+class SourceSettings:
+    """One entry of ``motion.sources``: the synthetic generator, a BVH folder or an AMASS root
+    with its index (see :mod:`e2h.motion.sources`), its readers and its held-out takes."""
+
+    kind: str = "bvh"
+    name: str | None = None
+    root: str | None = None
+    index: str | None = None
+    keyword_column: str = "keyword"
+    content_column: str = "content"
+    content_keywords: Mapping[str, str] = field(default_factory=dict)
+    style_column: str = "style"
+    globs: Mapping[str, str | tuple[str, ...]] = field(default_factory=dict)
+    convention: str = "auto"
+    joint_map: Mapping[str, str] | None = None
+    stature_m: float = 1.55
+    up_axis: str = "y"
+    held_out: str | tuple[str, ...] | None = None
+    held_out_by: str = "style"
+    licence: str | None = None
+
+
 @section("motion")
 @dataclass(frozen=True, kw_only=True)
 class MotionSettings:
@@ -117,6 +140,7 @@ class MotionSettings:
     batching of import/retarget jobs, and the subsections."""
 
     source: str = "synthetic"
+    sources: tuple[SourceSettings, ...] | None = None
     keywords: tuple[str, ...] | None = None
     smpl_model_dir: str | None = None
     amass_root: str | None = None
