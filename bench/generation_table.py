@@ -3,10 +3,11 @@ start-up), timed per step; prints the held-out table and the training time per m
 
 Run by hand:  .venv/bin/python bench/generation_table.py --preset default --workdir /tmp/gen-default
 
-Steps: synthesise the library (`e2h synth motion`), import and retarget it through the library
-functions (robot clips for the judge's --robot rows), then each `e2h motion` action of the
-generation rules in process: training-set, train-tokenizer, train-judge, train-lm, generate
-(+ retargeting), evaluate-generation. One torch thread. MLflow logs go to
+Steps: synthesise the library (`e2h synth motion`), import (every configured source, e.g. a
+mixed motion-capture + synthetic library of motion.sources) and retarget it through the
+library functions (robot clips for the judge's --robot rows), then each `e2h motion` action of
+the generation rules in process: training-set, train-tokenizer, train-judge, train-lm,
+generate (+ retargeting), evaluate-generation, evaluate-judge. One torch thread. MLflow logs go to
 <workdir>/results/mlflow.db.
 """
 
@@ -22,9 +23,10 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 from e2h.cli import main as e2h  # noqa: E402
 from e2h.config import deep_merge, load_config  # noqa: E402
-from e2h.formats.motion_clip import save_clip  # noqa: E402
-from e2h.motion.io import read_amass  # noqa: E402
+from e2h.formats.motion_clip import load_clip  # noqa: E402
+from e2h.motion.library import import_clips  # noqa: E402
 from e2h.motion.retarget import RetargetSettings, retarget_clip  # noqa: E402
+from e2h.motion.settings import MotionSettings  # noqa: E402
 from e2h.motion.sources import generated_names, motion_clips  # noqa: E402
 from e2h.paths import WorkflowPaths  # noqa: E402
 from e2h.robot.model import RobotModel  # noqa: E402
@@ -77,11 +79,11 @@ def main() -> None:
         # figure and log one MLflow run per clip, which is not what this measures).
         robot = RobotModel.load(robot_spec_from_config(config))
         settings = from_config(RetargetSettings, config)
+        motion = from_config(MotionSettings, config)
         for c in sorted(clips):
             start, start_cpu = time.perf_counter(), time.process_time()
-            clip = read_amass(clips[c].path, keyword=clips[c].keyword)
-            clip.name = c
-            save_clip(clip, paths.motion_library_clip(c))
+            import_clips(clips, [c], motion, paths)
+            clip = load_clip(paths.motion_library_clip(c))
             if not args.no_robot_library:
                 retarget_clip(clip, robot, settings).clip.save(paths.robot_clip(c))
             timings["import+retarget"] = (timings.get("import+retarget", 0.0)
@@ -116,7 +118,11 @@ def main() -> None:
         "--robot-library", *([] if args.no_robot_library else robot_library),
         "--robot-generated", *[str(paths.robot_generated_clip(n)) for n in names],
         "--out", str(paths.generation_eval)])
+    step("evaluate-motion-judge", ["motion", "evaluate-judge", "--config-json", cfg, "--judge",
+                                   model["judge"], "--library", *library, "--out",
+                                   str(paths.judge_eval)])
     print(paths.generation_eval.with_suffix(".md").read_text())
+    print(paths.judge_eval.with_suffix(".md").read_text())
     extra = json.loads(paths.generation_eval.with_suffix(".json").read_text())
     per_keyword = extra["judge_per_keyword"]
     sets = list(per_keyword)

@@ -214,6 +214,11 @@ class WorkflowPaths:
         return self.motion_dir / "generation_eval.tsv"
 
     @property
+    def judge_eval(self) -> Path:
+        """The judge on the held-out library clips (.tsv per clip; .md and .json beside it)."""
+        return self.motion_dir / "judge_eval.tsv"
+
+    @property
     def generation_report(self) -> Path:
         """Report fragment of the generation stage (a strip per keyword + the eval table)."""
         return self.motion_dir / "report_generation"
@@ -221,7 +226,8 @@ class WorkflowPaths:
     def generation_targets(self, names: list[str]) -> list[Path]:
         """Final generation outputs: generated human and robot clips, the evaluation table."""
         return ([self.generated_clip(n) for n in names]
-                + [self.robot_generated_clip(n) for n in names] + [self.generation_eval])
+                + [self.robot_generated_clip(n) for n in names] + [self.generation_eval,
+                                                                   self.judge_eval])
 
     # --- control ------------------------------------------------------------------------------
     @property

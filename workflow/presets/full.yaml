@@ -16,18 +16,23 @@ synth:
     signal:
       snr_db_range: [-16.0, -14.0]
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
+# Generation: the larger budget, trained in the DAG (motion.model: train). This is the preset
+# the motion release in resources/motion/ is trained with, on the mixed library of the Bandai
+# and CMU motion capture + the synthetic generator (docs/motion.md): a 128-wide VQ-VAE with 256
+# codes for 4000 steps, a 4-layer d=192 LM for 3000 steps, a 128-wide judge for 1600 steps on
+# 3 augmented copies of each clip (the recipe chosen on an inner validation split of the
+# training styles, bench/generation_judge_recipe.py).
 motion:
+  model: train
   synth:
     variations_per_keyword: 2
     duration_s: 3.0
   retarget:
     ik_iterations: 4
-  # Generation: 8 training clips per keyword (192), a 64-wide VQ-VAE with 128 codes, a 3-layer
-  # d=128 LM, a 64-wide judge, 2 generated clips per keyword (a few minutes on 2 cores in all).
   features: {train_variations_per_keyword: 8}
-  tokenizer: {width: 64, code_dim: 64, n_codes: 128, depth: 2, steps: 600}
-  lm: {d_model: 128, n_heads: 4, n_layers: 3, ffn_dim: 256, steps: 600}
-  judge: {width: 64, embed_dim: 32, n_layers: 3, steps: 400}
+  tokenizer: {width: 128, code_dim: 64, n_codes: 256, depth: 2, steps: 4000}
+  lm: {d_model: 192, n_heads: 4, n_layers: 4, ffn_dim: 384, steps: 3000}
+  judge: {width: 128, embed_dim: 32, n_layers: 3, steps: 1600, augment_copies: 3}
   generate: {clips_per_keyword: 2}
 preprocess:
   ica:

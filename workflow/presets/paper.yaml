@@ -13,6 +13,7 @@ synth:
       snr_db_range: [-31.0, -24.0]   # paper-like: the oracle near the paper's accuracies
 # Motion: 8 clips per keyword (192), 6 s each, 8 IK iterations per frame.
 motion:
+  model: train   # MotionGPT-sized models, trained in the DAG
   synth:
     variations_per_keyword: 8
     duration_s: 6.0

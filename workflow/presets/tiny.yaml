@@ -11,6 +11,7 @@ synth:
 # Motion: the 6-word subset, one 2 s clip each, 3 IK iterations per frame (about a minute on
 # 2 cores; each retarget job is dominated by start-up and MLflow logging, not by the IK).
 motion:
+  model: train   # the tests train the three models (seconds)
   batch_size: 4   # two batches, so the tests see more than one
   synth:
     keywords: [running, jumping, dancing, battle, cowboy, walking]

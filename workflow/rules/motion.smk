@@ -116,9 +116,19 @@ rule retarget_summary:
 # --- keyword → human motion (tokenizer + LM) → robot; the motion judge ----------------------
 # Generated clip names {keyword}_{k} are known from the config (motion.generate).
 
-from e2h.motion.sources import generated_names
+from e2h.motion.release import MODEL_FILES as MOTION_MODEL_FILES, MODELS as MOTION_MODELS
+from e2h.motion.release import check_release, release_dir
+from e2h.motion.settings import MotionSettings
+from e2h.motion.sources import generated_names, generation_keywords
+from e2h.settings import from_config
 
 GENERATED_CLIPS = generated_names(config)
+MOTION = from_config(MotionSettings, config)
+if MOTION.model == "release":
+    try:
+        check_release(MOTION, generation_keywords(config))
+    except ConfigError as err:  # one line naming the key, no traceback
+        raise WorkflowError(str(err)) from None
 
 # Called by all_targets() in common.smk (a partial, like motion_targets).
 generation_targets = partial(PATHS.generation_targets, GENERATED_CLIPS)
@@ -146,75 +156,108 @@ rule motion_training_set:
         " --out {output} > {log} 2>&1"
 
 
-rule train_motion_tokenizer:
-    input:
-        PATHS.motion_training_set,
-    output:
-        model=PATHS.motion_model("tokenizer"),
-        summary=PATHS.motion_model_summary("tokenizer"),
-    params:
-        cfg=stage_config("vocabulary", "motion"),
-    log:
-        "logs/train_motion_tokenizer.log",
-    benchmark:
-        "benchmarks/train_motion_tokenizer.tsv"
-    threads: 1
-    resources:
-        mem_mb=1500,
-        runtime=motion_train_runtime("tokenizer"),
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h motion train-tokenizer --config-json {params.cfg} --training-set {input}"
-        " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
+# motion.model: train trains the three models here; release installs the committed release
+# (resources/motion/, checked at DAG build) into the same files, so everything downstream (the
+# generation, the evaluations, control and the closed loop) reads one model folder.
+if MOTION.model == "train":
+
+    rule train_motion_tokenizer:
+        input:
+            PATHS.motion_training_set,
+        output:
+            model=PATHS.motion_model("tokenizer"),
+            summary=PATHS.motion_model_summary("tokenizer"),
+        params:
+            cfg=stage_config("vocabulary", "motion"),
+        log:
+            "logs/train_motion_tokenizer.log",
+        benchmark:
+            "benchmarks/train_motion_tokenizer.tsv"
+        threads: 1
+        resources:
+            mem_mb=1500,
+            runtime=motion_train_runtime("tokenizer"),
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h motion train-tokenizer --config-json {params.cfg} --training-set {input}"
+            " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
 
 
-rule train_motion_lm:
-    input:
-        training=PATHS.motion_training_set,
-        tokenizer=PATHS.motion_model("tokenizer"),
-    output:
-        model=PATHS.motion_model("lm"),
-        summary=PATHS.motion_model_summary("lm"),
-    params:
-        cfg=stage_config("vocabulary", "motion"),
-    log:
-        "logs/train_motion_lm.log",
-    benchmark:
-        "benchmarks/train_motion_lm.tsv"
-    threads: 1
-    resources:
-        mem_mb=1500,
-        runtime=motion_train_runtime("lm"),
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h motion train-lm --config-json {params.cfg} --training-set {input.training}"
-        " --tokenizer {input.tokenizer} --out {output.model} --summary {output.summary}"
-        " --threads {threads} > {log} 2>&1"
+    rule train_motion_lm:
+        input:
+            training=PATHS.motion_training_set,
+            tokenizer=PATHS.motion_model("tokenizer"),
+        output:
+            model=PATHS.motion_model("lm"),
+            summary=PATHS.motion_model_summary("lm"),
+        params:
+            cfg=stage_config("vocabulary", "motion"),
+        log:
+            "logs/train_motion_lm.log",
+        benchmark:
+            "benchmarks/train_motion_lm.tsv"
+        threads: 1
+        resources:
+            mem_mb=1500,
+            runtime=motion_train_runtime("lm"),
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h motion train-lm --config-json {params.cfg} --training-set {input.training}"
+            " --tokenizer {input.tokenizer} --out {output.model} --summary {output.summary}"
+            " --threads {threads} > {log} 2>&1"
 
 
-rule train_motion_judge:
-    input:
-        PATHS.motion_training_set,
-    output:
-        model=PATHS.motion_model("judge"),
-        summary=PATHS.motion_model_summary("judge"),
-    params:
-        cfg=stage_config("vocabulary", "motion", "robot"),
-    log:
-        "logs/train_motion_judge.log",
-    benchmark:
-        "benchmarks/train_motion_judge.tsv"
-    threads: 1
-    resources:
-        mem_mb=1500,
-        runtime=motion_train_runtime("judge"),
-    conda:
-        "../../envs/motion.yaml"
-    shell:
-        "e2h motion train-judge --config-json {params.cfg} --training-set {input}"
-        " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
+    rule train_motion_judge:
+        input:
+            PATHS.motion_training_set,
+        output:
+            model=PATHS.motion_model("judge"),
+            summary=PATHS.motion_model_summary("judge"),
+        params:
+            cfg=stage_config("vocabulary", "motion", "robot"),
+        log:
+            "logs/train_motion_judge.log",
+        benchmark:
+            "benchmarks/train_motion_judge.tsv"
+        threads: 1
+        resources:
+            mem_mb=1500,
+            runtime=motion_train_runtime("judge"),
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h motion train-judge --config-json {params.cfg} --training-set {input}"
+            " --out {output.model} --summary {output.summary} --threads {threads} > {log} 2>&1"
+
+
+else:
+    MOTION_RELEASE = release_dir(MOTION)
+
+    rule install_motion_release:
+        input:
+            [MOTION_RELEASE / f for f in (*MOTION_MODEL_FILES, "manifest.json")],
+        output:
+            [PATHS.motion_model(m) for m in MOTION_MODELS]
+            + [PATHS.motion_model_summary(m) for m in MOTION_MODELS],
+        params:
+            cfg=stage_config("vocabulary", "motion", "robot"),
+            release=MOTION_RELEASE,
+            model_dir=PATHS.motion_model_dir,
+        log:
+            "logs/install_motion_release.log",
+        benchmark:
+            "benchmarks/install_motion_release.tsv"
+        threads: 1
+        resources:
+            mem_mb=500,
+            runtime=5,
+        conda:
+            "../../envs/motion.yaml"
+        shell:
+            "e2h motion install-release --config-json {params.cfg} --release-dir {params.release}"
+            " --model-dir {params.model_dir} > {log} 2>&1"
 
 
 rule generate_motion:
@@ -275,6 +318,31 @@ rule evaluate_motion_generation:
         " --library {input.library} --generated {input.generated}"
         " --robot-library {input.robot_library} --robot-generated {input.robot_generated}"
         " --out {output.table} --threads {threads} > {log} 2>&1"
+
+
+rule evaluate_motion_judge:
+    input:
+        judge=PATHS.motion_model("judge"),
+        library=[PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
+    output:
+        table=report(PATHS.judge_eval, category="Motion", subcategory="Judge"),
+        markdown=PATHS.judge_eval.with_suffix(".md"),
+        json=PATHS.judge_eval.with_suffix(".json"),
+    params:
+        cfg=stage_config("vocabulary", "motion"),
+    log:
+        "logs/evaluate_motion_judge.log",
+    benchmark:
+        "benchmarks/evaluate_motion_judge.tsv"
+    threads: 1
+    resources:
+        mem_mb=1000,
+        runtime=_minutes(5, 0.02, len(MOTION_CLIPS)),
+    conda:
+        "../../envs/motion.yaml"
+    shell:
+        "e2h motion evaluate-judge --config-json {params.cfg} --judge {input.judge}"
+        " --library {input.library} --out {output.table} > {log} 2>&1"
 
 
 # The generation section of the per-subject report: a generated clip next to a library clip of

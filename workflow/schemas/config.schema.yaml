@@ -454,6 +454,19 @@ properties:
     default: {}
     additionalProperties: false
     properties:
+      model:
+        description: >
+          The tokenizer, LM and judge: release (the models committed under resources/motion/,
+          trained by the pipeline on the mixed motion-capture + synthetic library; installed into
+          results/motion/model/ and re-evaluated in the DAG, no training, no data needed) or train
+          (trained in the DAG on this run's library at the preset's budget).
+        type: string
+        enum: [release, train]
+        default: release
+      release_dir:
+        description: Folder of the motion release (tokenizer/lm/judge .pt + .json, manifest.json); null → resources/motion of the repository.
+        type: [string, "null"]
+        default: null
       source:
         description: >
           Where human clips come from: the built-in synthetic library (written as AMASS npz under
@@ -650,7 +663,9 @@ properties:
         additionalProperties: false
         properties:
           train_variations_per_keyword: {description: Synthetic training clips per keyword drawn for the generation models (their own seed stream; never the library's clips)., type: integer, minimum: 0, maximum: 500, default: 12}
-          library_train_fraction: {description: Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training; the rest are the held-out evaluation set., type: number, minimum: 0, maximum: 0.95, default: 0.0}
+          library_train_fraction: {description: "Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training, for clips whose source has no held_out split (motion.sources[].held_out decides the others, by take); the rest are the held-out evaluation set.", type: number, minimum: 0, maximum: 0.95, default: 0.0}
+          max_clip_s: {description: Library training clips longer than this are cut into equal consecutive segments (seconds)., type: number, minimum: 1, maximum: 600, default: 10.0}
+          generator_synthetic: {description: "Which synthetic training clips the tokenizer and the LM learn from: fill (only for keywords without recorded training clips, so the generator learns recorded motion where there is some) or all. The judge learns from every training clip.", type: string, enum: [fill, all], default: fill}
       tokenizer:
         description: The VQ-VAE motion tokenizer (1-D conv, x4 temporal down-sampling, EMA codebook; e2h.motion.generate.tokenizer).
         type: object

@@ -17,7 +17,9 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from e2h.cli_args import add_config_argument, config_from_json
+from e2h.config import config_hash
 from e2h.motion.library import import_clips, library_summary
+from e2h.motion.release import install_release, make_release
 from e2h.motion.settings import (
     FeaturesSettings,
     GenerateSettings,
@@ -119,6 +121,34 @@ def _register_generation(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="table (tsv; a .md and .json beside)")
     p.add_argument("--threads", type=int, default=1)
     p.set_defaults(func=run_evaluate)
+
+    p = subparsers.add_parser("install-release", help="copy the motion release's models "
+                              "into the run's model folder (motion.model: release)")
+    add_config_argument(p)
+    p.add_argument("--release-dir", required=True, type=Path)
+    p.add_argument("--model-dir", required=True, type=Path)
+    p.set_defaults(func=run_install_release)
+
+    p = subparsers.add_parser("release", help="copy trained motion models to a release folder "
+                              "with their manifest (command, commit, config hash, sources + "
+                              "licences, eval tables)")
+    add_config_argument(p)
+    p.add_argument("--model-dir", required=True, type=Path)
+    p.add_argument("--generation-eval", required=True, type=Path, help="generation_eval.json")
+    p.add_argument("--judge-eval", required=True, type=Path, help="judge_eval.json")
+    p.add_argument("--library-clips", required=True, type=Path, help="library_clips.tsv")
+    p.add_argument("--train-command", required=True, help="the command that trained them")
+    p.add_argument("--commit", help="the commit that trained them (default: HEAD)")
+    p.add_argument("--out-dir", required=True, type=Path)
+    p.set_defaults(func=run_release)
+
+    p = subparsers.add_parser("evaluate-judge", help="the judge on the held-out library "
+                              "clips: a verdict per clip, top-1 per keyword (recorded, synthetic)")
+    add_config_argument(p)
+    p.add_argument("--judge", required=True, type=Path)
+    p.add_argument("--library", required=True, type=Path, nargs="+")
+    p.add_argument("--out", required=True, type=Path, help="table (tsv; a .md and .json beside)")
+    p.set_defaults(func=run_evaluate_judge)
 
     p = subparsers.add_parser("judge", help="keyword the judge sees in each clip (TSV: "
                               "file, predicted, top-3, probabilities, true keyword)")
@@ -238,7 +268,8 @@ def run_train_tokenizer(args: argparse.Namespace) -> int:
     _threads(args.threads)
     settings = from_config(TokenizerSettings, args.config)
     trained = train_tokenizer_files(args.training_set, settings, int(args.config["seed"]),
-                                    args.out, args.summary)
+                                    args.out, args.summary,
+                                    from_config(FeaturesSettings, args.config).generator_synthetic)
     summary = trained.summary
     log_run(args.config, RunKey(stage="train_motion_tokenizer"),
             params=trained.sizes.__dict__ | trained.training.__dict__ | {
@@ -258,7 +289,8 @@ def run_train_lm(args: argparse.Namespace) -> int:
     _threads(args.threads)
     trained = train_lm_files(args.training_set, args.tokenizer, generation_keywords(args.config),
                              from_config(LMSettings, args.config), int(args.config["seed"]),
-                             args.out, args.summary)
+                             args.out, args.summary,
+                             from_config(FeaturesSettings, args.config).generator_synthetic)
     log_run(args.config, RunKey(stage="train_motion_lm"),
             params=trained.sizes.__dict__ | trained.training.__dict__,
             metrics={"train_seconds": trained.seconds} | trained.final_metrics(),
@@ -309,6 +341,36 @@ def run_evaluate(args: argparse.Namespace) -> int:
                                   from_config(FeaturesSettings, args.config),
                                   int(args.config["seed"]), robot, args.out)
     log_run(args.config, RunKey(stage="evaluate_motion_generation"), metrics=metrics,
+            artifacts=[args.out, args.out.with_suffix(".md"), args.out.with_suffix(".json")])
+    return 0
+
+
+def run_install_release(args: argparse.Namespace) -> int:
+    manifest = install_release(args.release_dir, args.model_dir, generation_keywords(args.config),
+                               robot_spec_from_config(args.config).keypoints)
+    log_run(args.config, RunKey(stage="install_motion_release"),
+            params={"release_dir": str(args.release_dir), "commit": manifest["commit"],
+                    "config_hash": manifest["config_hash"]})
+    return 0
+
+
+def run_release(args: argparse.Namespace) -> int:
+    manifest = make_release(args.model_dir, {"generation": args.generation_eval,
+                                             "judge_heldout": args.judge_eval},
+                            args.library_clips, from_config(MotionSettings, args.config),
+                            config_hash(args.config), args.train_command, args.commit,
+                            args.out_dir)
+    log.info("released %s → %s (commit %s)", args.model_dir, args.out_dir, manifest["commit"])
+    return 0
+
+
+def run_evaluate_judge(args: argparse.Namespace) -> int:
+    from e2h.motion.judge.evaluation import judge_heldout  # heavy: torch
+
+    totals = judge_heldout(args.judge, args.library,
+                           from_config(FeaturesSettings, args.config).library_train_fraction,
+                           int(args.config["seed"]), args.out)
+    log_run(args.config, RunKey(stage="evaluate_motion_judge"), metrics=totals,
             artifacts=[args.out, args.out.with_suffix(".md"), args.out.with_suffix(".json")])
     return 0
 

@@ -45,6 +45,8 @@ class FeaturesSettings:
 
     train_variations_per_keyword: int = 12
     library_train_fraction: float = 0.0
+    max_clip_s: float = 10.0
+    generator_synthetic: str = "fill"
 
 
 @section("motion.tokenizer")
@@ -139,6 +141,8 @@ class MotionSettings:
     """Human motion sources (synthetic library, AMASS subset, BVH folder), their readers, the
     batching of import/retarget jobs, and the subsections."""
 
+    model: str = "release"
+    release_dir: str | None = None
     source: str = "synthetic"
     sources: tuple[SourceSettings, ...] | None = None
     keywords: tuple[str, ...] | None = None

@@ -1,7 +1,8 @@
 """The generation-evaluation protocol: real vs VQ reconstruction vs generated (vs robot clips).
 
 Sets, each judged by the motion judge (:mod:`e2h.motion.judge`, trained on the training set
-only): the held-out library clips ("real"; its FID is the floor, training clips vs held out),
+only): the held-out library clips ("real"; its FID is the floor, training clips vs held out;
+where the library mixes recorded and synthetic clips, also its recorded part alone),
 their VQ round trips through the tokenizer (plus the MPJPE to the reference, global and
 root-relative, cm), the generated clips, and, when given, the robot clips of the library and of
 the generated clips (keypoints by forward kinematics). Per set: R-precision top 1–3, FID to the
@@ -26,7 +27,7 @@ import numpy as np
 from e2h.formats.motion_clip import load_clip
 from e2h.formats.skeleton import JOINT_INDEX
 from e2h.io_utils import atomic_path, write_json
-from e2h.motion.dataset import load_training_set
+from e2h.motion.dataset import library_clip, load_training_set, split_library
 from e2h.motion.generate.codes import load_tokenizer, reconstruct
 from e2h.motion.generate.features import mpjpe
 from e2h.motion.generate.metrics import (
@@ -36,7 +37,6 @@ from e2h.motion.generate.metrics import (
     r_precision,
     top1_accuracy,
 )
-from e2h.motion.generate.training_set import library_clip, split_library
 from e2h.motion.judge import Judge, load_robot_points
 from e2h.motion.retarget import clip_metrics
 from e2h.motion.settings import FeaturesSettings
@@ -130,6 +130,11 @@ def evaluate_generation(training_set: Path, tokenizer_path: Path, judge_path: Pa
                                                           for a, b in pairs]))},
         "generated": set_metrics(judge, gen_emb, gen_probs, gen_labels, real_emb, seed),
     }
+    recorded = np.array([c.recorded for c in real])
+    if recorded.any() and not recorded.all():   # the motion-capture part of the real set
+        rows["recorded (held-out library)"] = set_metrics(
+            judge, real_emb[recorded], real_probs[recorded], real_labels[recorded], real_emb,
+            seed)
     extra: dict[str, Any] = {"judge_per_keyword": {
         "real": per_keyword(real_labels, real_probs, judge.keywords),
         "generated": per_keyword(gen_labels, gen_probs, judge.keywords)}}

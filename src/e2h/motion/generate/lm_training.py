@@ -16,7 +16,13 @@ from torch import nn
 from torch.nn import functional as F
 
 from e2h.io_utils import write_json
-from e2h.motion.dataset import load_training_set, training_keywords
+from e2h.motion.dataset import (
+    balanced_draw,
+    generator_clips,
+    keyword_groups,
+    load_training_set,
+    training_keywords,
+)
 from e2h.motion.generate.codes import code_sequences, load_tokenizer
 from e2h.motion.generate.lm import LMSizes, LMTraining, MotionLM, lm_state, training_sequence
 from e2h.motion.generate.vocabulary import PAD, MotionVocabulary, descriptions
@@ -30,8 +36,9 @@ def train_lm(pairs: Sequence[tuple[str, Sequence[Sequence[int]]]], vocab: Motion
              sizes: LMSizes, training: LMTraining, seed: int,
              progress: Progress | None = None
              ) -> tuple[MotionLM, dict[str, list[float]]]:
-    """Train on (keyword, [code sequences]) pairs; each step draws clips, one code sequence
-    (tokenizer phase offset) and one templated description of the clip's keyword.
+    """Train on (keyword, [code sequences]) pairs; each step draws clips (a keyword uniformly,
+    then one of its clips), one code sequence (tokenizer phase offset) and one templated
+    description of the clip's keyword.
 
     Returns the model (eval mode) and the loss history (one entry per 10 steps).
     """
@@ -47,11 +54,12 @@ def train_lm(pairs: Sequence[tuple[str, Sequence[Sequence[int]]]], vocab: Motion
         * 0.5 * (1 + math.cos(math.pi * s / training.steps)))
     history: dict[str, list[float]] = {"loss": [], "accuracy": []}
     run_loss = run_acc = 0.0
+    groups = keyword_groups([k for k, _ in pairs])
     model.train()
     start = time.perf_counter()
     for step in range(training.steps):
         batch = []
-        for k in rng.integers(0, len(pairs), training.batch_size):
+        for k in balanced_draw(groups, training.batch_size, rng):
             keyword, variants = pairs[k]
             codes = variants[rng.integers(0, len(variants))]
             text = texts[keyword][rng.integers(0, len(texts[keyword]))]
@@ -88,15 +96,16 @@ def train_lm(pairs: Sequence[tuple[str, Sequence[Sequence[int]]]], vocab: Motion
 
 
 def train_lm_files(training_set: Path, tokenizer_path: Path, keywords: Sequence[str],
-                   settings: LMSettings, seed: int, out: Path, summary_path: Path
-                   ) -> TrainedModel:
-    """Train the LM on the code sequences of a training-set file (encoded by the tokenizer of
+                   settings: LMSettings, seed: int, out: Path, summary_path: Path,
+                   synthetic: str = "fill") -> TrainedModel:
+    """Train the LM on the code sequences of a training-set file's generator clips
+    (:func:`e2h.motion.dataset.generator_clips` with ``synthetic``; encoded by the tokenizer of
     ``tokenizer_path``); write the model file ``out`` (LM + vocabulary) and its summary json.
 
     Args:
         keywords: the generation keywords (the clips' other keywords are appended).
     """
-    clips = load_training_set(training_set)
+    clips = generator_clips(load_training_set(training_set), synthetic)
     tokenizer, normalizer = load_tokenizer(tokenizer_path)
     start = time.perf_counter()
     pairs = [(c.keyword, code_sequences(tokenizer, normalizer, c.joints)) for c in clips]

@@ -9,7 +9,9 @@ from __future__ import annotations
 
 import numpy as np
 
-SEED_STREAM = 7919   # separates the training variations from the library's
+from e2h.motion.dataset import SEED_STREAM  # separates the training variations from the library's
+
+__all__ = ["SEED_STREAM", "keyword_seed"]
 
 
 def keyword_seed(seed: int, index: int) -> int:

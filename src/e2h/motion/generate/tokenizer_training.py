@@ -22,7 +22,7 @@ import torch
 from torch.nn import functional as F
 
 from e2h.io_utils import write_json
-from e2h.motion.dataset import load_training_set
+from e2h.motion.dataset import generator_clips, keyword_groups, load_training_set
 from e2h.motion.generate.codes import reconstruct
 from e2h.motion.generate.features import (
     N_JOINTS,
@@ -98,9 +98,17 @@ def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_wei
 
 
 def _windows(features: Sequence[np.ndarray], window: int, batch: int,
-             rng: np.random.Generator) -> np.ndarray:
+             rng: np.random.Generator, groups: Sequence[np.ndarray] | None = None
+             ) -> np.ndarray:
+    """``batch`` windows of ``window`` frames: a clip drawn by length (within a keyword drawn
+    uniformly, with ``groups``: the clip indices per keyword), then a start uniformly."""
     lengths = np.array([len(f) for f in features], dtype=float)
-    picks = rng.choice(len(features), size=batch, p=lengths / lengths.sum())
+    if groups is None:
+        picks = rng.choice(len(features), size=batch, p=lengths / lengths.sum())
+    else:
+        which = rng.integers(0, len(groups), batch)
+        picks = [groups[g][rng.choice(len(groups[g]), p=lengths[groups[g]]
+                                      / lengths[groups[g]].sum())] for g in which]
     out = np.empty((batch, window, features[0].shape[1]), dtype=np.float32)
     for i, k in enumerate(picks):
         start = rng.integers(0, len(features[k]) - window + 1)
@@ -112,20 +120,28 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
                     training: TokenizerTraining, seed: int,
                     progress: Progress | None = None,
                     weights: np.ndarray | None = None,
-                    normalizer: Normalizer | None = None
+                    normalizer: Normalizer | None = None,
+                    keywords: Sequence[str] | None = None
                     ) -> tuple[MotionTokenizer, dict[str, list[float]]]:
     """Train a tokenizer on normalised feature sequences (each (T_i, F)); ``weights`` (F,)
     weight the features in the loss (normalised to mean 1); ``normalizer`` (the one that
-    normalised the features) is needed when ``training.position_weight`` > 0.
+    normalised the features) is needed when ``training.position_weight`` > 0; with
+    ``keywords`` (one per sequence) every batch draws keywords uniformly.
+
+    Windows are ``training.window`` frames (fewer when every sequence is shorter); sequences
+    shorter than the window are left out (a recorded source may have a 20-frame take).
 
     Returns the model (eval mode) and the loss history (one entry per 10 steps).
     """
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
-    shortest = min(len(f) for f in features)
-    window = min(training.window, (shortest // DOWNSAMPLE) * DOWNSAMPLE)
+    longest = max(len(f) for f in features)
+    window = min(training.window, (longest // DOWNSAMPLE) * DOWNSAMPLE)
     if window < DOWNSAMPLE:
-        raise ValueError(f"training clips too short: {shortest} feature frames")
+        raise ValueError(f"training clips too short: {longest} feature frames")
+    keep = [i for i, f in enumerate(features) if len(f) >= window]
+    features = [features[i] for i in keep]
+    groups = None if keywords is None else keyword_groups([keywords[i] for i in keep])
     model = MotionTokenizer(sizes, training.ema_decay, training.dead_code_threshold)
     optimiser = torch.optim.AdamW(model.parameters(), lr=training.lr,
                                   weight_decay=training.weight_decay)
@@ -149,7 +165,7 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
     model.train()
     start = time.perf_counter()
     for step in range(training.steps):
-        batch = torch.from_numpy(_windows(features, window, training.batch_size, rng))
+        batch = torch.from_numpy(_windows(features, window, training.batch_size, rng, groups))
         loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight, w,
                                      training.position_weight, mean, std)
         optimiser.zero_grad()
@@ -170,11 +186,13 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
 
 
 def train_tokenizer_files(training_set: Path, settings: TokenizerSettings, seed: int, out: Path,
-                          summary_path: Path) -> TrainedModel:
-    """Train the tokenizer on a training-set file: the feature normaliser is fitted on all its
-    clips; the model file ``out`` holds the tokenizer and the normaliser; the summary json adds
-    the VQ round-trip MPJPE (cm) of up to ~48 evenly spaced training clips."""
-    clips = load_training_set(training_set)
+                          summary_path: Path, synthetic: str = "fill") -> TrainedModel:
+    """Train the tokenizer on a training-set file (its generator clips,
+    :func:`e2h.motion.dataset.generator_clips` with ``synthetic``, keyword-balanced): the
+    feature normaliser is fitted on those clips; the model file ``out`` holds the tokenizer and
+    the normaliser; the summary json adds the VQ round-trip MPJPE (cm) of up to ~48 evenly
+    spaced training clips."""
+    clips = generator_clips(load_training_set(training_set), synthetic)
     feats = [joints_to_features(c.joints) for c in clips]
     normalizer = Normalizer.fit(feats)
     norm = [normalizer.normalize(f).astype(np.float32) for f in feats]
@@ -183,7 +201,7 @@ def train_tokenizer_files(training_set: Path, settings: TokenizerSettings, seed:
     start = time.perf_counter()
     weights = feature_weights(float(settings.root_weight), float(settings.rotation_weight))
     model, history = train_tokenizer(norm, sizes, training, seed, progress_logger("tokenizer"),
-                                     weights, normalizer)
+                                     weights, normalizer, [c.keyword for c in clips])
     seconds = time.perf_counter() - start
     save_torch(out, tokenizer_state(model, training) | {"normalizer": normalizer.state()})
     errors = [reconstruct(model, normalizer, c.joints)

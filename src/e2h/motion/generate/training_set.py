@@ -2,10 +2,14 @@
 
 Synthetic keyword clips drawn for training (``motion.features.train_variations_per_keyword``
 per keyword, from their own random stream of the config seed, so they never coincide with the
-library's clips) plus, when ``motion.features.library_train_fraction`` > 0, that fraction of
-the library clips per keyword (AMASS/BVH data). The other library clips are held out
-(:func:`split_library`): the evaluation's "real" set, never seen by the tokenizer, the LM or the
-judge.
+library's clips) plus the library's training clips (:func:`split_library`): those whose
+provenance split is ``train`` (their source's ``held_out`` says so: whole takes) and, for clips
+without one, ``motion.features.library_train_fraction`` of each keyword's clips. The other
+library clips are held out: the evaluation's "real" set, never seen by the tokenizer, the LM or
+the judge. Library clips longer than ``motion.features.max_clip_s`` are cut into equal
+consecutive segments (the LM's sequences have a length limit); every training clip records its
+origin (``synthetic`` or the recorded source), so the generator can leave out the synthetic
+clips of keywords that have recorded ones (``motion.features.generator_synthetic``).
 """
 
 from __future__ import annotations
@@ -17,12 +21,11 @@ from pathlib import Path
 
 import numpy as np
 
-from e2h.formats.motion_clip import load_clip
 from e2h.formats.skeleton import forward_kinematics
-from e2h.motion.dataset import Clip, save_training_set
+from e2h.motion.dataset import Clip, library_clip, save_training_set, split_library
 from e2h.motion.generate.seeds import SEED_STREAM
 from e2h.motion.settings import FeaturesSettings
-from e2h.synth.motion import GENERATORS, Variation, make_clip
+from e2h.synth.motion import FPS, GENERATORS, Variation, make_clip
 
 log = logging.getLogger(__name__)
 
@@ -46,27 +49,14 @@ def synthetic_training_clips(keywords: Sequence[str], count: int, duration_s: fl
     return out
 
 
-def split_library(paths: Sequence[Path | str], fraction: float, seed: int
-                  ) -> tuple[list[Path], list[Path]]:
-    """(training, held-out) library clip paths: ``fraction`` of each keyword's clips (a seeded
-    draw by file name) train, the rest are held out."""
-    by_keyword: dict[str, list[Path]] = {}
-    for path in sorted(Path(p) for p in paths):
-        by_keyword.setdefault(load_clip(path).keyword, []).append(path)
-    train, held = [], []
-    for index, (_, group) in enumerate(sorted(by_keyword.items())):
-        order = np.random.default_rng([int(seed), SEED_STREAM + 1, index]).permutation(
-            len(group))
-        n_train = int(round(float(fraction) * len(group)))
-        train += [group[i] for i in order[:n_train]]
-        held += [group[i] for i in order[n_train:]]
-    return train, held
-
-
-def library_clip(path: Path | str) -> Clip:
-    """A library clip file as a :class:`Clip`."""
-    clip = load_clip(path)
-    return Clip(clip.joints, clip.keyword, clip.name)
+def segments(clip: Clip, max_frames: int) -> list[Clip]:
+    """The clip cut into equal consecutive segments of at most ``max_frames`` frames."""
+    n = int(np.ceil(len(clip.joints) / max(1, max_frames)))
+    if n <= 1:
+        return [clip]
+    bounds = np.linspace(0, len(clip.joints), n + 1).round().astype(int)
+    return [Clip(clip.joints[a:b], clip.keyword, f"{clip.name}_s{k}", clip.origin)
+            for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))]
 
 
 def training_clips(keywords: Sequence[str], library: Sequence[Path | str],
@@ -79,7 +69,8 @@ def training_clips(keywords: Sequence[str], library: Sequence[Path | str],
     clips = synthetic_training_clips(keywords, features.train_variations_per_keyword,
                                      duration_s, seed)
     train, _ = split_library(library, features.library_train_fraction, seed)
-    clips += [library_clip(p) for p in train]
+    max_frames = int(round(features.max_clip_s * FPS))
+    clips += [s for p in train for s in segments(library_clip(p), max_frames)]
     if not clips:
         raise ValueError("no training clips: set motion.features.train_variations_per_keyword "
                          "> 0 or library_train_fraction > 0")
@@ -95,5 +86,8 @@ def build_training_set(keywords: Sequence[str], library: Sequence[Path | str],
     save_training_set(out, clips)
     seconds = time.perf_counter() - start
     n_frames = sum(len(c.joints) for c in clips)
-    log.info("%d training clips (%d frames) in %.1f s", len(clips), n_frames, seconds)
-    return {"n_clips": len(clips), "n_frames": n_frames, "seconds": seconds}
+    n_recorded = sum(c.recorded for c in clips)
+    log.info("%d training clips (%d recorded; %d frames) in %.1f s", len(clips), n_recorded,
+             n_frames, seconds)
+    return {"n_clips": len(clips), "n_recorded": n_recorded, "n_frames": n_frames,
+            "seconds": seconds}

@@ -16,7 +16,12 @@ from torch.nn import functional as F
 
 from e2h.formats.skeleton import JOINT_INDEX
 from e2h.io_utils import write_json
-from e2h.motion.dataset import load_training_set, training_keywords
+from e2h.motion.dataset import (
+    balanced_draw,
+    keyword_groups,
+    load_training_set,
+    training_keywords,
+)
 from e2h.motion.judge.augment import augment_points
 from e2h.motion.judge.features import judge_features, judge_joint_names
 from e2h.motion.judge.model import Judge, JudgeSizes, JudgeTraining, MotionJudge
@@ -40,7 +45,8 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
                 progress: Progress | None = None) -> tuple[Judge, dict[str, list[float]]]:
     """Train on (keypoints (T, J, 3), keyword) library clips; returns the judge and its history.
 
-    The keyword prototypes are the mean embeddings of the (uncropped) training clips.
+    Each batch draws a keyword uniformly, then one of its clips (or augmented copies). The
+    keyword prototypes are the mean embeddings of the (uncropped) training clips.
     """
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
@@ -64,9 +70,10 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     history: dict[str, list[float]] = {"loss": [], "accuracy": []}
     run_loss = run_acc = 0.0
     start = time.perf_counter()
+    groups = keyword_groups(labels.tolist())
     model.train()
     for step in range(training.steps):
-        picks = rng.integers(0, len(norm), training.batch_size)
+        picks = balanced_draw(groups, training.batch_size, rng)
         seqs = [_speed_change(norm[k], float(rng.uniform(*training.speed_range)))
                 for k in picks]
         crop = min(int(rng.integers(training.min_crop, training.max_crop + 1)),
