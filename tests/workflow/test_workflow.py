@@ -110,7 +110,7 @@ def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
         pytest.skip("no Chromium (tools/install_chromium.sh)")
     from PIL import Image
 
-    tools = Path(__file__).resolve().parents[1] / "tools"
+    tools = Path(__file__).resolve().parents[2] / "tools"
     sys.path.insert(0, str(tools))
     try:
         import report_screenshots
