@@ -31,6 +31,7 @@ STAGES: dict[str, str] = {
     "control": "physics check, feasible references, AMP policies, evaluation, renders",
     "closedloop": "executions, closed-loop episodes, summary and report section",
     "report": "per-subject and across-subject HTML reports",
+    "live": "the live loop: EEG over LSL → decoder → robot in real time, feedback page",
 }
 
 

@@ -896,3 +896,28 @@ properties:
         properties:
           attempts: {description: "Attempts of one example episode rendered in the subject report.", type: integer, minimum: 1, default: 3}
           frames: {description: "Frames per rendered attempt.", type: integer, minimum: 1, default: 5}
+
+  live:
+    description: >
+      The live loop (src/e2h/live, `e2h live run`): EEG and cue markers over LSL, the subject's
+      fitted preprocessing applied causally, the subject's final decoder, generated motion executed
+      by the controller in MuJoCo in real time, feedback on a page served on loopback, the
+      closed-loop strategies deciding retries. `e2h live replay` plays a recording as those streams.
+    type: object
+    default: {}
+    additionalProperties: false
+    properties:
+      stream: {description: "Name of the LSL EEG stream (the replay's is this name).", type: string, minLength: 1, default: e2h-eeg}
+      marker_stream: {description: "Name of the LSL marker stream of the cues (string markers: the keyword); null → <stream>-annotations, the replay player's.", type: [string, "null"], default: null}
+      buffer_s: {description: "Seconds of EEG the stream buffer keeps (≥ the trial window plus the slowest attempt).", type: number, minimum: 5, default: 60.0}
+      stall_s: {description: "No new EEG sample for this long while a trial window is awaited = a stall: the attempt is skipped and reported.", type: number, exclusiveMinimum: 0, default: 1.5}
+      max_gap_s: {description: "A hole in the EEG timestamps longer than this inside a trial window = dropped samples: the attempt is skipped and reported.", type: number, exclusiveMinimum: 0, default: 0.05}
+      decoder: {description: "The subject's decoder that decodes each trial (its final model, results/eeg/sub-XX/vocab-V/<decoder>/model.pt).", type: string, default: conformer}
+      vocab: {description: "Vocabulary of the live task.", type: string, enum: ["6", "24"], default: "6"}
+      strategy: {description: "Retry strategy of the closed loop (closedloop.feedback_aware for its settings).", type: string, enum: [naive, feedback_aware], default: feedback_aware}
+      controller: {description: "policy = the control policy executes the generated clip in MuJoCo in real time; kinematic = the generated clip is replayed without physics.", type: string, enum: [policy, kinematic], default: policy}
+      respond: {description: "Who accepts or retries each attempt: simulated = the motion judge's verdict on the executed motion (unattended episodes); page = a person presses accept / retry on the page.", type: string, enum: [simulated, page], default: simulated}
+      response_timeout_s: {description: "With respond = page: seconds to wait for a key press before the attempt counts as rejected.", type: number, exclusiveMinimum: 0, default: 30.0}
+      host: {description: "Address of the feedback page; loopback only.", type: string, enum: [127.0.0.1, localhost], default: 127.0.0.1}
+      port: {description: "Port of the feedback page (0: any free port).", type: integer, minimum: 0, maximum: 65535, default: 8765}
+      pose_fps: {description: "Robot poses (keypoint positions) sent to the page per second; the page draws the robot from them.", type: integer, minimum: 1, maximum: 100, default: 25}
