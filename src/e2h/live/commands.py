@@ -14,7 +14,8 @@ import argparse
 import logging
 from pathlib import Path
 
-from e2h.cli_args import add_config_argument
+from e2h.cli_args import config_from_json
+from e2h.config import load_config
 from e2h.live.replay import Faults
 from e2h.live.run import live_episodes, replay_recording
 from e2h.live.settings import LiveSettings
@@ -22,6 +23,16 @@ from e2h.settings import as_dict, from_config
 from e2h.tracking import RunKey, log_run
 
 log = logging.getLogger(__name__)
+
+
+def _config_argument(p: argparse.ArgumentParser) -> None:
+    p.add_argument("--config-json", type=config_from_json, dest="config", default=None,
+                   help="the workflow's config as JSON or @file (a hand-written one is "
+                        "completed with the schema defaults); default: config.yaml")
+
+
+def _config(args: argparse.Namespace) -> dict:
+    return args.config if args.config is not None else load_config()
 
 
 def _replay_arguments(p: argparse.ArgumentParser) -> None:
@@ -44,7 +55,7 @@ def _faults(args: argparse.Namespace) -> Faults:
 
 def register(subparsers: argparse._SubParsersAction) -> None:
     p = subparsers.add_parser("replay", help="play a BIDS recording as LSL EEG + marker streams")
-    add_config_argument(p)
+    _config_argument(p)
     p.add_argument("--subject", required=True)
     p.add_argument("--recording", required=True, help="e.g. ses-01_task-silentspeech_run-01")
     _replay_arguments(p)
@@ -52,7 +63,7 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
     p = subparsers.add_parser("run", help="the live loop: LSL EEG → decoder → robot, with the "
                               "feedback page on loopback")
-    add_config_argument(p)
+    _config_argument(p)
     p.add_argument("--subject", required=True)
     p.add_argument("--replay", default=None, metavar="RECORDING",
                    help="first play this recording of the subject as the streams")
@@ -64,18 +75,19 @@ def register(subparsers: argparse._SubParsersAction) -> None:
 
 
 def run_replay(args: argparse.Namespace) -> int:
-    replay_recording(args.config, args.subject, args.recording, args.intent, args.interval_s,
+    replay_recording(_config(args), args.subject, args.recording, args.intent, args.interval_s,
                      args.max_trials, _faults(args))
     return 0
 
 
 def run_live(args: argparse.Namespace) -> int:
-    settings = from_config(LiveSettings, args.config)
-    metrics = live_episodes(args.config, args.subject, args.out_dir,
+    config = _config(args)
+    settings = from_config(LiveSettings, config)
+    metrics = live_episodes(config, args.subject, args.out_dir,
                             args.strategies or [settings.strategy], replay=args.replay,
                             intent=args.intent, interval_s=args.interval_s,
                             max_trials=args.max_trials, faults=_faults(args))
-    log_run(args.config, RunKey("live", subject=args.subject, vocab=settings.vocab),
+    log_run(config, RunKey("live", subject=args.subject, vocab=settings.vocab),
             params=as_dict(settings) | {"replay": args.replay or "", "intent": args.intent},
             metrics=metrics, artifacts=sorted(args.out_dir.glob("*.tsv"))
             + sorted(args.out_dir.glob("*.json")))
