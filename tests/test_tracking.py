@@ -20,6 +20,7 @@ from e2h.tracking import (
     log_run,
     mark_job_start,
     new_invocation_id,
+    standalone_invocation,
     start_invocation,
     tracking_uri,
 )
@@ -137,6 +138,28 @@ def test_one_parent_run_per_invocation_and_reruns_keep_one_run_per_key(mlflow_ur
                  for r in find_runs(CONFIG, **{"e2h.role": "invocation"})}
     assert remaining == {second: "FAILED", third: "FINISHED"}
     assert len(find_runs(CONFIG, stage="decode")) == 2
+
+
+def test_a_command_outside_snakemake_is_its_own_invocation(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    with standalone_invocation(CONFIG, "e2h live run"):
+        log_run(CONFIG, RunKey("live", subject="01", vocab="6"))
+    with pytest.raises(RuntimeError), standalone_invocation(CONFIG, "e2h live run"):
+        log_run(CONFIG, RunKey("live", subject="02", vocab="6"))
+        raise RuntimeError("the episode failed")
+    assert INVOCATION_ENV not in os.environ
+    parents = {r.info.run_id: r for r in find_runs(CONFIG, **{"e2h.role": "invocation"})}
+    status = {r.data.tags["subject"]: parents[r.data.tags[PARENT_TAG]].info.status
+              for r in find_runs(CONFIG, stage="live")}
+    assert status == {"01": "FINISHED", "02": "FAILED"}
+    assert all(p.info.run_name.startswith("e2h live run ") for p in parents.values())
+
+    # inside a snakemake job the runs stay with that job's invocation
+    outer = start_invocation(CONFIG, new_invocation_id())
+    with standalone_invocation(CONFIG, "e2h live run"):
+        log_run(CONFIG, RunKey("live", subject="03", vocab="6"))
+    assert find_runs(CONFIG, RunKey("live", subject="03", vocab="6"))[0].data.tags[PARENT_TAG] \
+        == outer
 
 
 def tiny_run_tracking_problems(workdir) -> list[str]:

@@ -20,7 +20,7 @@ from e2h.live.replay import Faults
 from e2h.live.run import live_episodes, replay_recording
 from e2h.live.settings import LiveSettings
 from e2h.settings import as_dict, from_config
-from e2h.tracking import RunKey, log_run
+from e2h.tracking import RunKey, log_run, standalone_invocation
 
 log = logging.getLogger(__name__)
 
@@ -83,12 +83,13 @@ def run_replay(args: argparse.Namespace) -> int:
 def run_live(args: argparse.Namespace) -> int:
     config = _config(args)
     settings = from_config(LiveSettings, config)
-    metrics = live_episodes(config, args.subject, args.out_dir,
-                            args.strategies or [settings.strategy], replay=args.replay,
-                            intent=args.intent, interval_s=args.interval_s,
-                            max_trials=args.max_trials, faults=_faults(args))
-    log_run(config, RunKey("live", subject=args.subject, vocab=settings.vocab),
-            params=as_dict(settings) | {"replay": args.replay or "", "intent": args.intent},
-            metrics=metrics, artifacts=sorted(args.out_dir.glob("*.tsv"))
-            + sorted(args.out_dir.glob("*.json")))
+    with standalone_invocation(config, "e2h live run"):
+        metrics = live_episodes(config, args.subject, args.out_dir,
+                                args.strategies or [settings.strategy], replay=args.replay,
+                                intent=args.intent, interval_s=args.interval_s,
+                                max_trials=args.max_trials, faults=_faults(args))
+        log_run(config, RunKey("live", subject=args.subject, vocab=settings.vocab),
+                params=as_dict(settings) | {"replay": args.replay or "", "intent": args.intent},
+                metrics=metrics, artifacts=sorted(args.out_dir.glob("*.tsv"))
+                + sorted(args.out_dir.glob("*.json")))
     return 0

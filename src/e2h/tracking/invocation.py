@@ -5,7 +5,8 @@ from __future__ import annotations
 import os
 import sys
 import uuid
-from collections.abc import Mapping, Sequence
+from collections.abc import Iterator, Mapping, Sequence
+from contextlib import contextmanager
 from datetime import UTC, datetime
 from typing import Any
 
@@ -28,13 +29,13 @@ def new_invocation_id() -> str:
     return f"{datetime.now(UTC):%Y%m%dT%H%M%SZ}-{uuid.uuid4().hex[:8]}"
 
 
-def _invocation_name(invocation: str) -> str:
+def _invocation_name(invocation: str, program: str = "snakemake") -> str:
     stamp = invocation.split("-", 1)[0]
     try:
         when = datetime.strptime(stamp, "%Y%m%dT%H%M%SZ").replace(tzinfo=UTC)
     except ValueError:
-        return f"snakemake {invocation}"
-    return f"snakemake {when:%Y-%m-%d %H:%M:%S} UTC"
+        return f"{program} {invocation}"
+    return f"{program} {when:%Y-%m-%d %H:%M:%S} UTC"
 
 
 def _parent_runs(client, experiment_id: str, invocation: str) -> list:
@@ -43,7 +44,8 @@ def _parent_runs(client, experiment_id: str, invocation: str) -> list:
 
 
 def find_or_create_parent(client, experiment: str, config: Mapping[str, Any],
-                           invocation: str, params: Mapping[str, Any] | None = None) -> str:
+                           invocation: str, params: Mapping[str, Any] | None = None,
+                           program: str = "snakemake") -> str:
     """The parent run of ``invocation`` (created if there is none yet). Callers hold the
     backend lock, or are the one process of the invocation (the Snakefile's onstart)."""
     found = _parent_runs(client, experiment, invocation)
@@ -52,7 +54,7 @@ def find_or_create_parent(client, experiment: str, config: Mapping[str, Any],
     tags = {INVOCATION_TAG: invocation, "e2h.role": "invocation",
             "config_hash": config_hash(config), "git_commit": git_commit(),
             "preset": str(config.get("preset", ""))}
-    run = client.create_run(experiment, run_name=_invocation_name(invocation), tags=tags)
+    run = client.create_run(experiment, run_name=_invocation_name(invocation, program), tags=tags)
     batch = [(k, str(v)[:6000]) for k, v in (params or {}).items()]
     if batch:
         from mlflow.entities import Param  # heavy: see store.mlflow_client
@@ -62,8 +64,8 @@ def find_or_create_parent(client, experiment: str, config: Mapping[str, Any],
 
 
 def start_invocation(config: Mapping[str, Any], invocation: str | None = None,
-                     command: Sequence[str] | None = None) -> str:
-    """Create the parent run of this ``snakemake`` invocation (``E2H_INVOCATION``, or a new id
+                     command: Sequence[str] | None = None, program: str = "snakemake") -> str:
+    """Create the parent run of this invocation of ``program`` (``E2H_INVOCATION``, or a new id
     that is then exported). Returns the parent's run id."""
     invocation = invocation or os.environ.get(INVOCATION_ENV) or new_invocation_id()
     os.environ[INVOCATION_ENV] = invocation
@@ -72,7 +74,7 @@ def start_invocation(config: Mapping[str, Any], invocation: str | None = None,
     with backend_lock(uri):
         mlflow = mlflow_client(uri)
         return find_or_create_parent(mlflow, experiment_id(mlflow, config), config, invocation,
-                                     params)
+                                     params, program)
 
 
 def finish_invocation(config: Mapping[str, Any], success: bool,
@@ -94,6 +96,26 @@ def finish_invocation(config: Mapping[str, Any], success: bool,
         run_id = found[0].info.run_id
         mlflow.set_terminated(run_id, "FINISHED" if success else "FAILED")
     return run_id
+
+
+@contextmanager
+def standalone_invocation(config: Mapping[str, Any], program: str) -> Iterator[None]:
+    """Make a command run outside ``snakemake`` (``e2h live run``) its own invocation: a parent
+    run named after ``program``, FINISHED or FAILED with the command, so its stage runs are
+    children like every other. Inside a ``snakemake`` job (``E2H_INVOCATION`` set) it does
+    nothing: the job's runs belong to that invocation."""
+    if os.environ.get(INVOCATION_ENV):
+        yield
+        return
+    invocation = new_invocation_id()
+    start_invocation(config, invocation, program=program)
+    success = False
+    try:
+        yield
+        success = True
+    finally:
+        finish_invocation(config, success, invocation)
+        os.environ.pop(INVOCATION_ENV, None)
 
 
 def drop_empty_parents(client, experiment: str, parents: set[str]) -> None:
