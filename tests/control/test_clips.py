@@ -36,6 +36,10 @@ def test_clip_split_holds_out_eval_variations_or_marks_them_seen():
     assert seen == {"run": False, "wave": True}
     assert variation("run_01") == 1 and variation("stand") == 0
     assert render_clip(evaluate["run"], CLIPS, "run") == "run_01"
+    # a multi-keyword policy whose evaluation clips lack a keyword renders its training clip
+    _, multi, _ = clip_split(ControlSettings(), VOCABULARY, CLIPS)
+    assert "wave_00" not in multi["multi"] and render_clip(multi["multi"], CLIPS,
+                                                           "wave") == "wave_00"
 
 
 def test_settings_from_a_partial_config_keep_the_other_defaults():

@@ -61,5 +61,8 @@ def clip_split(control: ControlSettings, vocabulary: VocabularySettings,
 
 
 def render_clip(evaluate: list[str], clips: Mapping[str, Any], keyword: str) -> str:
-    """The first evaluation clip of ``keyword`` (the one a policy is rendered on)."""
-    return next(c for c in evaluate if clips[c].keyword == keyword)
+    """The first evaluation clip of ``keyword`` (the one a policy is rendered on), else (a
+    keyword without an evaluation clip, e.g. a motion-capture library whose only clip of it is
+    not named ``{keyword}_{k}``) its first clip."""
+    return next((c for c in evaluate if clips[c].keyword == keyword), None) or next(
+        c for c in sorted(clips) if clips[c].keyword == keyword)
