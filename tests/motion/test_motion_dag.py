@@ -24,7 +24,7 @@ def test_readme_own_motion_example_builds_its_default_target_as_written(tmp_path
     counts = rule_counts(dry_run_jobs(tmp_path, config))
     assert "synthesize_motion" not in counts
     assert sum(n for name, n in counts.items() if name.startswith("import_motion_b")) == 1
-    assert counts["train_motion_lm"] == 1 and "install_motion_release" not in counts
+    assert counts["install_motion_release"] == 1 and "train_motion_lm" not in counts
     assert counts["library_summary"] == 1 and counts["evaluate_motion_judge"] == 1
 
 
@@ -46,7 +46,7 @@ def test_the_mixed_mocap_library_builds_with_recorded_clips_first(tmp_path):
     # 156 Bandai clips with a keyword + 7 CMU + 2 synthetic clips of each of the 13 keywords
     # without recorded clips, in batches of 16
     assert sum(n for name, n in counts.items() if name.startswith("import_motion_b")) == 12
-    assert counts["synthesize_motion"] == 1 and counts["train_motion_judge"] == 1
+    assert counts["synthesize_motion"] == 1 and counts["install_motion_release"] == 1
 
 
 def test_a_missing_motion_release_stops_the_dag_build_with_one_line(tmp_path):

@@ -37,13 +37,17 @@ def test_default_dag(tmp_path):
         "evaluate_policy": 1, "render_policy": 6}
     trained = rule_counts(dry_run_jobs(tmp_path, {"control": {"policy": "train"}}))
     assert trained["train_policy"] == 1 and trained["evaluate_policy"] == 1
-    # motion generation (motion.model: train, no release committed yet): one training set,
-    # three models, one generation job, the two evaluations, the library summary
-    for rule in ("motion_training_set", "train_motion_tokenizer", "train_motion_lm",
-                 "train_motion_judge", "generate_motion", "evaluate_motion_generation",
-                 "evaluate_motion_judge", "library_summary", "motion_generation_report"):
+    # motion generation: the committed release installed (motion.model: release), one
+    # generation job, the two evaluations; nothing trained
+    for rule in ("motion_training_set", "install_motion_release", "generate_motion",
+                 "evaluate_motion_generation", "evaluate_motion_judge", "library_summary",
+                 "motion_generation_report"):
         assert counts[rule] == 1, rule
-    assert "install_motion_release" not in counts
+    assert not {"train_motion_tokenizer", "train_motion_lm", "train_motion_judge"} & set(counts)
+    trained = rule_counts(dry_run_jobs(tmp_path, {"motion": {"model": "train"}}))
+    for rule in ("train_motion_tokenizer", "train_motion_lm", "train_motion_judge"):
+        assert trained[rule] == 1, rule
+    assert "install_motion_release" not in trained
 
 
 def _batches(counts, prefix):

@@ -20,9 +20,9 @@ motion:
     duration_s: 3.0
   retarget:
     ik_iterations: 4
-  # Generation: the committed release (resources/motion/, trained with the `full` preset on
-  # the mixed motion-capture + synthetic library) is installed and re-evaluated (motion.model:
-  # release). With motion.model: train, this budget: 8 training clips per keyword (192), a
+  # Generation: the committed release (resources/motion/, trained by the pipeline on the
+  # mixed motion-capture + synthetic library at resources/motion/release_budget.yaml) is
+  # installed and re-evaluated (motion.model: release). With motion.model: train, this budget: 8 training clips per keyword (192), a
   # 64-wide VQ-VAE with 128 codes, a 3-layer d=128 LM, a 64-wide judge on 3 augmented copies
   # of each clip, 2 generated clips per keyword (a few minutes on 2 cores in all).
   features: {train_variations_per_keyword: 8}

@@ -16,12 +16,11 @@ synth:
     signal:
       snr_db_range: [-16.0, -14.0]
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
-# Generation: the larger budget, trained in the DAG (motion.model: train). This is the preset
-# the motion release in resources/motion/ is trained with, on the mixed library of the Bandai
-# and CMU motion capture + the synthetic generator (docs/motion.md): a 128-wide VQ-VAE with 256
-# codes for 4000 steps, a 4-layer d=192 LM for 3000 steps, a 128-wide judge for 1600 steps on
-# 3 augmented copies of each clip (the recipe chosen on an inner validation split of the
-# training styles, bench/generation_judge_recipe.py).
+# Generation: the larger budget, trained in the DAG (motion.model: train): a 128-wide VQ-VAE
+# with 256 codes for 4000 steps, a 4-layer d=192 LM for 3000 steps, a 128-wide judge for 1600
+# steps on 3 augmented copies of each clip (bench/generation_judge_recipe.py). Not measured yet:
+# the committed motion release (resources/motion/) was trained at the smaller
+# resources/motion/release_budget.yaml (docs/motion.md).
 motion:
   model: train
   synth:

@@ -462,7 +462,7 @@ properties:
           (trained in the DAG on this run's library at the preset's budget).
         type: string
         enum: [release, train]
-        default: train
+        default: release
       release_dir:
         description: Folder of the motion release (tokenizer/lm/judge .pt + .json, manifest.json); null → resources/motion of the repository.
         type: [string, "null"]

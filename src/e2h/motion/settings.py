@@ -141,7 +141,7 @@ class MotionSettings:
     """Human motion sources (synthetic library, AMASS subset, BVH folder), their readers, the
     batching of import/retarget jobs, and the subsections."""
 
-    model: str = "train"
+    model: str = "release"
     release_dir: str | None = None
     source: str = "synthetic"
     sources: tuple[SourceSettings, ...] | None = None
