@@ -32,6 +32,15 @@ def section_ids(html: str) -> list[str]:
     return list(dict.fromkeys(SECTION_ID.findall(html)))
 
 
+def html_table(table: pd.DataFrame, float_format: str = "{:.3f}", na_rep: str = "NaN") -> str:
+    """A table as report HTML. Column names are shown with spaces for underscores, so that
+    long names wrap and a table of a dozen metrics fits the report's column of a 1280 px
+    window (the TSV keeps the names)."""
+    shown = table.rename(columns=lambda c: str(c).replace("_", " "))
+    return shown.to_html(index=False, float_format=float_format.format, border=0,
+                         classes="table table-sm", na_rep=na_rep)
+
+
 @dataclass
 class ReportFragment:
     """Collects figures and tables for one section of the per-subject report."""
@@ -58,8 +67,7 @@ class ReportFragment:
     def add_table(self, table: pd.DataFrame, stem: str, title: str, caption: str = "",
                   float_format: str = "{:.3f}", na_rep: str = "NaN") -> None:
         name = self._name(stem, ".html")
-        html = table.to_html(index=False, float_format=float_format.format, border=0,
-                             classes="table table-sm", na_rep=na_rep)
+        html = html_table(table, float_format, na_rep)
         if caption:
             html = f"<p>{caption}</p>\n{html}"
         self._files[name] = html

@@ -83,6 +83,6 @@ def test_summary_command_holds_every_section_and_the_paper_table(tmp_path, mlflo
                  str(control), "--subjects", "01", "02", "--out", str(out)]) == 0
     html = out.read_text()
     assert section_ids(html) == ["Decoding", "Closed_loop", "Motion_generation", "Control"]
-    # the paper's layout: one column per subject, their mean
-    assert "sub-01" in html and "25.0 %" in html and "75.0 %" in html and "50.0 %" in html
+    # one row per condition: the mean, each subject's success in one cell (in sub-NN order)
+    assert "25.0 % · 75.0 %" in html and "50.0 %" in html and "sub-01, sub-02" in html
     assert 'href="sub-02.html"' in html and "Policy multi" in html

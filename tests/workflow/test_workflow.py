@@ -104,8 +104,6 @@ def test_reports_have_every_section(tiny_run):
 def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
     """The report as a user sees it: Chromium draws the closed-loop section (skips without
     Chromium, e.g. in CI; tools/install_chromium.sh installs it)."""
-    import shutil
-
     if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
         pytest.skip("no Chromium (tools/install_chromium.sh)")
     from PIL import Image
@@ -123,6 +121,33 @@ def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
     report_screenshots.screenshot(report_screenshots.chromium(), page.as_uri(), shot, 800, 600)
     pixels = np.asarray(Image.open(shot).convert("L"), float)
     assert pixels.shape == (600, 800) and pixels.std() > 10   # not a blank page
+
+
+TABLE_EDGES = """() => [...document.querySelectorAll('table')].map(t => [
+    Math.round(t.getBoundingClientRect().right),
+    [...t.rows[0].cells].map(c => c.innerText).join(' | ')])"""
+
+
+def test_every_report_table_fits_a_1280_px_window(tiny_run):
+    """Each table of the summary and subject reports ends inside a 1280 px window (nothing cut
+    off on the right; the TSVs keep every column)."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright not installed")
+    browser_path = next((shutil.which(b) for b in ("chromium", "chromium-browser",
+                                                   "google-chrome") if shutil.which(b)), None)
+    if browser_path is None:
+        pytest.skip("no Chromium (tools/install_chromium.sh)")
+    too_wide = {}
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=browser_path, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        for report in sorted((tiny_run / "results/reports").glob("*.html")):
+            page.goto(report.as_uri())
+            edges = page.evaluate(TABLE_EDGES)
+            assert edges, f"{report.name}: no tables"
+            too_wide |= {f"{report.name}: {head}": right for right, head in edges
+                         if right > 1280}
+        browser.close()
+    assert too_wide == {}
 
 
 def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):

@@ -28,7 +28,6 @@ rule summary_report:
     input:
         accuracy=PATHS.accuracy_table,
         closed_loop=PATHS.closed_loop_summary,
-        closed_loop_md=PATHS.closed_loop_summary.with_suffix(".md"),
         curve=PATHS.closed_loop_curve,
         generation=PATHS.generation_eval,
         control=[CONTROL_DIR / p / "eval.tsv" for p in POLICIES],

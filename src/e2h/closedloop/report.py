@@ -14,26 +14,22 @@ from typing import Any
 
 import mujoco
 import numpy as np
-import pandas as pd
 from PIL import Image
 
 from e2h.closedloop.settings import ClosedLoopReportSettings
-from e2h.closedloop.summary import plot_success_curves, read_results, summary_rows
+from e2h.closedloop.summary import (
+    plot_success_curves,
+    read_results,
+    report_table,
+    report_table_caption,
+    summary_rows,
+)
 from e2h.control.render import NoGLError, check_gl
 from e2h.control.settings import ControlSettings
 from e2h.reporting import ReportFragment
 from e2h.robot.clip import RobotClip
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec
-
-TABLE_COLUMNS = {"vocab": "vocabulary", "decoder": "decoder", "controller": "robot",
-                 "strategy": "strategy", "success_rate": "success within budget",
-                 "attempt_top1": "attempt top-1", "first_attempt_top1": "first-attempt top-1",
-                 "mean_attempts": "attempts", "mean_time_to_success_s": "time to success (s)",
-                 "mean_attempt_s": "attempt (s)", "fail_decoding": "failed: decoding",
-                 "fail_fell": "failed: fell", "fail_wrong_motion": "failed: wrong motion"}
-PERCENT_COLUMNS = ("success within budget", "attempt top-1", "first-attempt top-1",
-                   "failed: decoding", "failed: fell", "failed: wrong motion")
 
 
 def example_episode(results: Sequence[Mapping[str, Any]]) -> tuple[dict, dict, str] | None:
@@ -74,17 +70,6 @@ def attempt_caption(attempt: Mapping[str, Any], intent: str) -> str:
             f"{verdict}; {seconds:.1f} s.")
 
 
-def subject_table(results: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
-    """The subject's summary rows (no mean rows) with readable column names, shares as %."""
-    rows = [r | {"vocab": f"{r['n_words']} words ({r['vocab']})"}
-            for r in summary_rows(results) if r["subject"] != "mean"]
-    table = pd.DataFrame(rows)[list(TABLE_COLUMNS)].rename(columns=TABLE_COLUMNS)
-    for column in PERCENT_COLUMNS:
-        table[column] = (100 * table[column]).map("{:.0f} %".format)
-    table["strategy"] = table["strategy"].str.replace("_", " ")
-    return table
-
-
 def closed_loop_fragment(result_paths: Sequence[Path], trajectories: Path,
                          report: ClosedLoopReportSettings, control: ControlSettings,
                          spec: RobotSpec, out: Path) -> None:
@@ -95,12 +80,10 @@ def closed_loop_fragment(result_paths: Sequence[Path], trajectories: Path,
     results = read_results(result_paths)
     fragment = ReportFragment("Closed loop", order=80)
     budget = results[0]["budget_s"]
-    fragment.add_table(subject_table(results), "closed_loop", "Closed-loop results",
-                       float_format="{:.1f}", na_rep="–",
-                       caption=f"Episodes of every intent until the robot did the intended "
-                               f"motion or {budget:g} s ran out (paper: 52.34 % for 6 words, "
-                               f"38.22 % for 24). Failed attempts by first cause, as shares of "
-                               f"all attempts.")
+    rows = summary_rows(results)
+    fragment.add_table(report_table(rows, per_subject=False), "closed_loop",
+                       "Closed-loop results",
+                       caption=report_table_caption(rows, budget, per_subject=False))
     with tempfile.TemporaryDirectory() as tmp:
         curve = Path(tmp) / "curve.png"
         plot_success_curves(results, curve)

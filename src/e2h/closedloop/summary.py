@@ -82,6 +82,59 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
     return out
 
 
+def _condition(row: Mapping[str, Any]) -> str:
+    return (f"{row['n_words']} words, {row['decoder']}, {row['controller']}, "
+            f"{str(row['strategy']).replace('_', '-')}")
+
+
+def report_table(rows: Sequence[Mapping[str, Any]], per_subject: bool) -> pd.DataFrame:
+    """The closed-loop table of the HTML reports: one row per condition (vocabulary, decoder,
+    robot, strategy in one cell) and eight grouped columns, so it fits a 1280 px window; every
+    column is in ``summary.tsv``. ``per_subject``: the ``mean`` rows with each subject's success
+    in one cell (the summary report); otherwise the subject's own rows (its report)."""
+    subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
+    condition = ("vocab", "decoder", "controller", "strategy")
+    shown = [r for r in rows if (r["subject"] == "mean") == per_subject]
+    out = []
+    for row in shown:
+        entry = {"condition": _condition(row), "success": _pct(row["success_rate"])}
+        if per_subject:
+            mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
+                    and all(r[c] == row[c] for c in condition)}
+            entry["per subject"] = " · ".join(_pct(mine[s]["success_rate"]) if s in mine
+                                              else "–" for s in subjects)
+        else:
+            entry["time to success (s)"] = _seconds(row["mean_time_to_success_s"])
+        entry |= {"top-1: first / all attempts": f"{_pct(row['first_attempt_top1'])} / "
+                                                 f"{_pct(row['attempt_top1'])}",
+                  "attempts": f"{row['mean_attempts']:.1f}",
+                  "attempt (s)": _seconds(row["mean_attempt_s"]),
+                  "failed: decoding / fell / wrong motion":
+                      " / ".join(_pct(row[k]) for k in ("fail_decoding", "fail_fell",
+                                                         "fail_wrong_motion")),
+                  "paper": _pct(PAPER_SUCCESS[row["vocab"]]) if row["vocab"] in PAPER_SUCCESS
+                  else ""}
+        out.append(entry)
+    return pd.DataFrame(out)
+
+
+def report_table_caption(rows: Sequence[Mapping[str, Any]], budget_s: float,
+                         per_subject: bool) -> str:
+    """What :func:`report_table` shows, in one paragraph."""
+    subjects = ", ".join(f"sub-{s}" for s in sorted({r["subject"] for r in rows
+                                                     if r["subject"] != "mean"}))
+    whose = (f"Success: mean over subjects; per subject: {subjects}." if per_subject
+             else "Success: share of episodes.")
+    return (f"Episodes of every intent until the robot did the intended motion or {budget_s:g} s "
+            f"ran out. {whose} Top-1 of the decoder on first attempts and on every attempt "
+            "(after the strategy); failed attempts by first cause, as shares of all attempts. "
+            "Every column is in results/closedloop/summary.tsv.")
+
+
+def _seconds(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{value:.1f}"
+
+
 def _pct(value: float) -> str:
     return "n/a" if not np.isfinite(value) else f"{100 * value:.1f} %"
 

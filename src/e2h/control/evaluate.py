@@ -199,6 +199,12 @@ TABLE_COLUMNS = ("controller", "keyword", "episodes", "fall_rate", "survival_s",
                  "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm", "action_rate",
                  "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
 
+# the columns the HTML reports show (the report's column of a 1280 px window holds about a
+# dozen); the TSV keeps all of TABLE_COLUMNS
+REPORT_COLUMNS = ("controller", "keyword", "episodes", "randomized", "fall_rate", "survival_s",
+                  "kp_err_cm", "kp_err_local_cm", "peak_torque_ratio", "judged", "ref_judged",
+                  "clips")
+
 METRIC_KEYS = ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s", "judged")
 
 

@@ -8,9 +8,11 @@ import argparse
 from pathlib import Path
 
 from e2h.cli_args import add_config_argument, config_from_json
+from e2h.closedloop.settings import ClosedLoopSettings
 from e2h.report.subject import build_subject_report
 from e2h.report.summary import build_summary_report
 from e2h.report.ui import serve
+from e2h.settings import from_config
 from e2h.tracking import RunKey, log_run
 
 
@@ -51,8 +53,8 @@ def _run_subject_report(args: argparse.Namespace) -> int:
 
 
 def _run_summary_report(args: argparse.Namespace) -> int:
-    out = build_summary_report(args.accuracy_table, args.closed_loop_summary,
-                               args.closed_loop_summary.with_suffix(".md"),
+    budget_s = from_config(ClosedLoopSettings, args.config).budget_s
+    out = build_summary_report(args.accuracy_table, args.closed_loop_summary, budget_s,
                                args.closed_loop_curve, args.generation_eval, args.control_evals,
                                args.subjects, args.out)
     log_run(args.config, RunKey("summary_report"), params={"subjects": ",".join(args.subjects)},
