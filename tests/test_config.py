@@ -37,6 +37,9 @@ def test_single_key_overrides_preset():
         ({"eeg": {"line_freq": 55}}, "eeg.line_freq"),
         ({"vocabulary": {"subset6": ["running", "flying"]}}, "vocabulary.subset6"),
         ({"synth": {"eeg": {"protocol": {"iti_s": [2.0, 1.0]}}}}, "synth.eeg.protocol.iti_s"),
+        ({"closedloop": {"protocol": {"rest_s": -1.0}}}, "closedloop.protocol.rest_s"),
+        ({"closedloop": {"protocol": {"cue_s": -0.5}}}, "closedloop.protocol.cue_s"),
+        ({"closedloop": {"budget_s": 4.0}}, "closedloop.budget_s"),
     ],
 )
 def test_bad_value_names_the_key(overrides, key):

@@ -183,6 +183,18 @@ def _check_cross_field(config: dict[str, Any]) -> None:
     for lo, hi in eeg["signal"]["bands_hz"]:
         if lo >= hi:
             raise ConfigError(f"config key synth.eeg.signal.bands_hz: band [{lo}, {hi}] is empty")
+    _check_budget(config["closedloop"], eeg["protocol"])
+
+
+def _check_budget(closedloop: Mapping[str, Any], synthetic: Mapping[str, Any]) -> None:
+    """The closed loop's budget must hold one attempt's fixed parts (protocol + decision)."""
+    protocol = closedloop["protocol"]
+    fallback = {"fixation_s": "fixation_s", "cue_s": "cue_s", "thinking_s": "speech_s"}
+    fixed = sum(protocol[k] if protocol.get(k) is not None else synthetic[v]
+                for k, v in fallback.items()) + protocol["decide_s"]
+    if closedloop["budget_s"] < fixed:
+        raise ConfigError(f"config key closedloop.budget_s: {closedloop['budget_s']} s is "
+                          f"shorter than one attempt's protocol and decision ({fixed:g} s)")
 
 
 def config_hash(config: Mapping[str, Any]) -> str:

@@ -290,3 +290,42 @@ def test_episodes_and_summary_load_neither_mujoco_nor_torch():
                           timeout=120)
     assert done.returncode == 0, done.stderr
     assert done.stdout.strip() == ""
+
+
+def test_the_attempt_cycle_counts_decision_return_rest_and_the_reset_after_a_fall(tmp_path):
+    """wrong keyword (robot walks back 1.5 s) → wrong keyword that falls (reset by hand) →
+    success: each part of the cycle lands in the attempt and in the time to success."""
+    proba = np.array([[0.1, 0.1, 0.8], [0.1, 0.8, 0.1], [0.8, 0.1, 0.1]])
+    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", proba, ["running"] * 3))
+    robot = executions([
+        {"keyword": "walking", "clip": "w", "fell": False, "executed_s": 3.0, "judged": "walking",
+         "file": "w.npz", "return_s": 1.5, "return_fell": False},
+        {"keyword": "jumping", "clip": "j", "fell": True, "executed_s": 1.0, "judged": "none",
+         "file": "j.npz", "return_s": "", "return_fell": False},
+        {"keyword": "running", "clip": "r", "fell": False, "executed_s": 2.0, "judged": "running",
+         "file": "r.npz", "return_s": 1.0, "return_fell": False}], latency=0.2)
+    timing = AttemptTiming(fixation_s=1.5, cue_s=0.5, thinking_s=1.5, decode_s=0.1,
+                           decide_s=2.0, rest_s=3.0, fall_reset_s=20.0)
+
+    class InOrder:  # the trials in file order
+        def __init__(self):
+            self.i = -1
+
+        def draw(self):
+            self.i += 1
+            return f"t{self.i}", proba[self.i]
+
+    episode = run_episode("running", WORDS, MOTION_OF, InOrder(), NaiveStrategy(), robot,
+                          timing, 180.0, np.random.default_rng(0))
+    first, second, third = episode.attempts
+    assert [a.outcome for a in episode.attempts] == ["decoding", "decoding", "success"]
+    fixed = 3.5 + 0.1 + 0.2 + 2.0                        # protocol, decode, generation, decision
+    assert (first.return_s, first.rest_s) == (1.5, 3.0)
+    assert (second.return_s, second.rest_s) == (20.0, 3.0)  # fell: put back by hand
+    assert (third.return_s, third.rest_s) == (0.0, 0.0)     # accepted: the episode ends
+    assert first.seconds == pytest.approx(fixed + 3.0 + 1.5 + 3.0)
+    assert episode.time_to_success_s == pytest.approx(
+        (fixed + 3.0 + 1.5 + 3.0) + (fixed + 1.0 + 20.0 + 3.0) + (fixed + 2.0))
+    summary = summarize([episode])
+    assert summary["mean_return_s"] == pytest.approx((1.5 + 20.0) / 3)
+    assert summary["mean_decide_s"] == 2.0

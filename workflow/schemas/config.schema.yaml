@@ -874,14 +874,31 @@ properties:
       episodes_per_intent: {description: "Episodes per intended keyword, subject, vocabulary, strategy and decoder.", type: integer, minimum: 1, default: 10}
       rollouts_per_clip: {description: "Measured executions (MuJoCo rollouts with the evaluation's randomisation) per generated clip.", type: integer, minimum: 1, default: 2}
       protocol:
-        description: The attempt's fixed timing, s; null keys → the synthetic protocol (synth.eeg.protocol fixation_s, cue_s, speech_s).
+        description: >
+          The attempt's fixed timing, s. An attempt is fixation + cue + thinking (the EEG
+          protocol), the measured decoding, generation and execution, the subject's decision, then
+          (when it failed) the robot's return to its start stance (executed and timed in the
+          simulator, or fall_reset_s after a fall) and a rest before the next one. decide_s, rest_s
+          and fall_reset_s are assumptions (the paper gives none), stated in the README.
         type: object
         default: {}
         additionalProperties: false
         properties:
-          fixation_s: {type: [number, "null"], minimum: 0, default: null}
-          cue_s: {type: [number, "null"], minimum: 0, default: null}
-          thinking_s: {type: [number, "null"], exclusiveMinimum: 0, default: null}
+          fixation_s: {description: "Fixation cross; null → synth.eeg.protocol.fixation_s.", type: [number, "null"], minimum: 0, default: null}
+          cue_s: {description: "Cue; null → synth.eeg.protocol.cue_s.", type: [number, "null"], minimum: 0, default: null}
+          thinking_s: {description: "Silent-speech window; null → synth.eeg.protocol.speech_s.", type: [number, "null"], exclusiveMinimum: 0, default: null}
+          decide_s: {description: "The subject's accept/retry answer after the motion ends (they watched it during the execution).", type: number, minimum: 0, default: 2.0}
+          rest_s: {description: "Rest after a failed attempt, before the next fixation.", type: number, minimum: 0, default: 2.0}
+          fall_reset_s: {description: "Putting a fallen robot back on its feet at the stance (replaces the return to the stance after a fall).", type: number, minimum: 0, default: 20.0}
+      return_stance:
+        description: The robot's way back to its start stance after a failed attempt (src/e2h/closedloop/stance.py), executed by the same controller in MuJoCo during the execution measurement.
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          joint_speed_rad_s: {description: "Speed of the largest joint change on the way back, rad/s (minimum-jerk profile).", type: number, exclusiveMinimum: 0, default: 1.0}
+          settle_s: {description: "Standing still at the stance at the end, s.", type: number, minimum: 0, default: 0.5}
+          min_s: {description: "Shortest way back, s.", type: number, exclusiveMinimum: 0, default: 0.5}
       feedback_aware:
         type: object
         default: {}

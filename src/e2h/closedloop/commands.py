@@ -106,8 +106,9 @@ def run_execute_motions(args: argparse.Namespace) -> int:
                          f"({sorted(configured)})")
     metrics = execute_motions(
         args.clips, dirs, args.release, configured, control, robot_spec_from_config(config),
-        closedloop.rollouts_per_clip, int(config["seed"]), args.judge, args.tokenizer, args.lm,
-        from_config(GenerateSettings, config), args.out_dir, args.table, args.latency)
+        closedloop.rollouts_per_clip, closedloop.return_stance, int(config["seed"]), args.judge,
+        args.tokenizer, args.lm, from_config(GenerateSettings, config), args.out_dir,
+        args.table, args.latency)
     log_run(config, RunKey("execute_motions"), params={"policies": ",".join(sorted(dirs)),
                                                         "release": args.release},
             metrics=metrics, artifacts=[args.table, args.latency])

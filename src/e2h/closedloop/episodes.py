@@ -38,12 +38,15 @@ DecodeSeconds = Callable[[str, Path], float]
 def attempt_timing(protocol: ProtocolSettings, synthetic: SynthProtocolSettings,
                    decode_s: float) -> AttemptTiming:
     """The attempt's fixed parts: ``closedloop.protocol`` keys, falling back to the synthetic
-    protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s."""
+    protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s; the
+    subject's decision and rest and the reset after a fall."""
     fallback = {"fixation_s": synthetic.fixation_s, "cue_s": synthetic.cue_s,
                 "thinking_s": synthetic.speech_s}
     values = {k: float(getattr(protocol, k) if getattr(protocol, k) is not None else v)
               for k, v in fallback.items()}
-    return AttemptTiming(decode_s=float(decode_s), **values)
+    return AttemptTiming(decode_s=float(decode_s), decide_s=float(protocol.decide_s),
+                         rest_s=float(protocol.rest_s),
+                         fall_reset_s=float(protocol.fall_reset_s), **values)
 
 
 def episode_seed(seed: int, subject: str, vocab: str, decoder: str, index: int) -> int:

@@ -14,6 +14,8 @@ import numpy as np
 import torch
 
 from e2h.closedloop.executions import EXECUTION_COLUMNS, policy_assignment
+from e2h.closedloop.settings import ReturnStanceSettings
+from e2h.closedloop.stance import return_reference
 from e2h.control.env import TienKungEnv
 from e2h.control.policy import load_policy
 from e2h.control.reference import load_references
@@ -76,12 +78,43 @@ def verdict(judge, robot_kinematics, path: Path, keyword: str) -> dict[str, Any]
                           if keyword in judge.keywords else float("nan"))}
 
 
+class StanceReturn:
+    """The robot's way back to its start stance after an execution (:mod:`.stance`), executed
+    by the clip's controller in a fresh env (randomisation as evaluation) and timed in
+    simulated seconds; the kinematic robot takes the reference's duration."""
+
+    def __init__(self, robot: RobotModel, dt: float, settings: ReturnStanceSettings,
+                 make_env: Callable[[list], Any]):
+        self.robot, self.dt, self.settings, self.make_env = robot, dt, settings, make_env
+
+    def reference(self, end_qpos: np.ndarray):
+        s = self.settings
+        return return_reference(self.robot, end_qpos, self.dt, float(s.joint_speed_rad_s),
+                                float(s.settle_s), float(s.min_s))
+
+    def kinematic(self, end_qpos: np.ndarray) -> dict[str, Any]:
+        return {"return_s": self.reference(end_qpos).duration, "return_fell": False}
+
+    def executed(self, act: Callable[[np.ndarray], np.ndarray], end_qpos: np.ndarray,
+                 seed: int) -> dict[str, Any]:
+        env = self.make_env([self.reference(end_qpos)])
+        try:
+            qpos, fell = rollout_qpos(env, act, 0, seed)
+        finally:
+            env.close()
+        return {"return_s": (len(qpos) - 1) * env.dt, "return_fell": bool(fell)}
+
+
+NO_RETURN = {"return_s": float("nan"), "return_fell": False}  # fell: reset by hand instead
+
+
 def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[str, Any],
                        policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
                        make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
                        judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
-                       robot_name: str) -> list[dict[str, Any]]:
-    """Execute every clip of every keyword ``rollouts`` times; one row per execution.
+                       robot_name: str, stance: StanceReturn) -> list[dict[str, Any]]:
+    """Execute every clip of every keyword ``rollouts`` times, then the way back to the stance
+    from where the robot stands (unless it fell); one row per execution.
 
     Args:
         clips: motion keyword → its generated robot clip files.
@@ -90,13 +123,14 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         trained_on: motion keyword → whether that policy trained on the keyword.
         make_env: references → a TienKungEnv over them (randomisation as evaluation).
         load_refs: clip files → control references at the policy rate.
+        stance: the way back to the stance, executed and timed.
     """
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
         refs = load_refs(list(paths))
         for path, ref in zip(paths, refs, strict=True):
             rows.append(kinematic_row(path, ref, keyword, judge, robot_kinematics, out_dir,
-                                      robot_name))
+                                      robot_name) | stance.kinematic(ref.qpos[-1]))
         env = make_env(refs)
         model = policies[policy_of[keyword]]
 
@@ -106,8 +140,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         try:
             for c_index, ref in enumerate(refs):
                 for r in range(int(rollouts)):
-                    qpos, fell = rollout_qpos(env, act, c_index,
-                                              seed + 10_000 * k_index + 100 * c_index + r)
+                    run_seed = seed + 10_000 * k_index + 100 * c_index + r
+                    qpos, fell = rollout_qpos(env, act, c_index, run_seed)
+                    back = NO_RETURN if fell else stance.executed(act, qpos[-1], run_seed)
                     path = out_dir / f"{ref.name}_r{r}.npz"
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
                     rows.append({
@@ -116,7 +151,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
                         "clip_s": ref.duration, "file": path.name}
-                        | verdict(judge, robot_kinematics, path, keyword))
+                        | verdict(judge, robot_kinematics, path, keyword) | back)
         finally:
             env.close()
     return rows
@@ -147,7 +182,8 @@ def generation_latency(generator, keywords: Sequence[str], seed: int,
 
 def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], release: bool,
                     policy_words: Mapping[str, Sequence[str]], control: ControlSettings,
-                    spec: RobotSpec, rollouts: int, seed: int, judge_path: Path,
+                    spec: RobotSpec, rollouts: int, return_stance: ReturnStanceSettings,
+                    seed: int, judge_path: Path,
                     tokenizer_path: Path, lm_path: Path, generate_options: Any, out_dir: Path,
                     table: Path, latency_path: Path) -> dict[str, float]:
     """Measure every clip's executions and the generation latency; write the executed
@@ -158,7 +194,8 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
         policy_dirs: policy name → its folder (releases when ``release``).
         policy_words: the configured policies → the keywords each trained on
             (:func:`e2h.control.clips.policies`); those without a folder are left out.
-        rollouts: executions per clip (``closedloop.rollouts_per_clip``); ``seed``: the config's
+        rollouts: executions per clip (``closedloop.rollouts_per_clip``);
+            ``return_stance``: the way back to the stance; ``seed``: the config's
             root seed; ``generate_options``: the generation settings (``motion.generate``).
 
     Returns: the run's metrics (executions, seconds, fall and accepted rates, mean generation s).
@@ -178,13 +215,16 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     kinematics = RobotModel.load(spec)
     start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
+    def make_env(refs):
+        return TienKungEnv(references=refs, settings=control, spec=spec, randomize=randomize,
+                           random_start=False)
+
     rows = measure_executions(
-        by_keyword, models, policy_of, trained,
-        make_env=lambda refs: TienKungEnv(references=refs, settings=control, spec=spec,
-                                          randomize=randomize, random_start=False),
+        by_keyword, models, policy_of, trained, make_env=make_env,
         load_refs=lambda paths: load_references(paths, sim, dt), judge=judge,
         robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
-        seed=derive_seed(seed, 23), robot_name=spec.name)
+        seed=derive_seed(seed, 23), robot_name=spec.name,
+        stance=StanceReturn(sim, dt, return_stance, make_env))
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)
@@ -192,7 +232,12 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     write_json(latency_path, {"generation_s": latency, "unit": "s per clip, LM + decoder, "
                               "one thread, one sample timed per keyword"})
     accepted = [not r["fell"] and r["judged"] == r["keyword"] for r in rows]
+    returned = [r for r in rows if r["controller"] == "policy" and not r["fell"]]
     metrics = {"executions": float(len(rows)), "seconds": execute_s,
+               "return_s_mean": (float(np.mean([r["return_s"] for r in returned]))
+                                 if returned else float("nan")),
+               "return_fall_rate": (float(np.mean([r["return_fell"] for r in returned]))
+                                    if returned else float("nan")),
                "fall_rate": float(np.mean([r["fell"] for r in rows])),
                "accepted_rate": float(np.mean(accepted)),
                "generation_s_mean": float(np.mean(list(latency.values())))}

@@ -14,7 +14,10 @@ lose.
 The closed-loop episodes then *sample* these measured executions (uniformly over the keyword's
 clips × rollouts) instead of simulating every attempt again: thousands of attempts cost seconds,
 and every outcome an episode uses was simulated and judged. Each row records the execution time
-the subject waits for (the clip's duration, or until the fall), the verdict and its probability.
+the subject waits for (the clip's duration, or until the fall), the verdict and its probability,
+and the robot's way back to its start stance, executed by the same controller and timed
+(``return_s``; empty after a fall: the robot is put back by hand, ``closedloop.protocol.
+fall_reset_s``).
 
 This module reads the measured table (:class:`ExecutionTable`: no MuJoCo, no torch, so the
 episodes run where only the decoders are installed); :mod:`e2h.closedloop.execute` measures it.
@@ -25,6 +28,7 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 import pandas as pd
@@ -33,7 +37,7 @@ from e2h.errors import E2HInputError
 
 EXECUTION_COLUMNS = ("controller", "keyword", "clip", "rollout", "policy",
                      "policy_trained_on_keyword", "fell", "executed_s", "clip_s", "judged",
-                     "judged_p", "keyword_p", "file")
+                     "judged_p", "keyword_p", "file", "return_s", "return_fell")
 # ``policy``: the control policy in MuJoCo. ``kinematic``: the generated robot clip itself, judged
 # without physics — what the loop would reach with a perfect tracker (a reference, not a robot).
 CONTROLLERS = ("policy", "kinematic")
@@ -50,6 +54,8 @@ class Execution:
     executed_s: float
     judged: str
     file: str
+    return_s: float = float("nan")  # the way back to the stance, s (NaN after a fall)
+    return_fell: bool = False
 
 
 def policy_assignment(motions: Sequence[str], policies: Mapping[str, Sequence[str]]
@@ -67,6 +73,10 @@ def policy_assignment(motions: Sequence[str], policies: Mapping[str, Sequence[st
     return policy_of, trained
 
 
+def _seconds(value: Any) -> float:
+    return float(value) if value not in ("", None) else float("nan")
+
+
 class ExecutionTable:
     """The measured executions, sampled by the episodes."""
 
@@ -77,7 +87,8 @@ class ExecutionTable:
         self.controller = controller
         self.generation_s = dict(generation_s)
         self._by_keyword = {k: [Execution(k, r.clip, int(r.rollout), bool(r.fell),
-                                          float(r.executed_s), str(r.judged), str(r.file))
+                                          float(r.executed_s), str(r.judged), str(r.file),
+                                          _seconds(r.return_s), bool(r.return_fell))
                                 for r in g.itertuples()]
                             for k, g in rows.groupby("keyword")}
 
@@ -89,7 +100,8 @@ class ExecutionTable:
         missing = [c for c in EXECUTION_COLUMNS if c not in rows.columns]
         if missing:
             raise E2HInputError(table, missing[0], "missing column")
-        rows["fell"] = rows["fell"].astype(str).str.lower().isin(("true", "1"))
+        for flag in ("fell", "return_fell"):
+            rows[flag] = rows[flag].astype(str).str.lower().isin(("true", "1"))
         if controller not in set(rows["controller"]):
             raise E2HInputError(table, "controller", f"no {controller!r} rows")
         return cls(rows, latency, controller)

@@ -50,7 +50,8 @@ def summarize(episodes: Sequence[EpisodeResult]) -> dict[str, float]:
                                              if e.attempts])) if attempts else np.nan,
         "mean_attempt_s": float(np.mean([a.seconds for a in attempts])) if attempts else np.nan,
     }
-    for part in ("protocol_s", "decode_s", "generation_s", "execution_s"):
+    for part in ("protocol_s", "decode_s", "generation_s", "execution_s", "decide_s",
+                 "return_s", "rest_s"):
         out[f"mean_{part}"] = (float(np.mean([getattr(a, part) for a in attempts]))
                                if attempts else np.nan)
     for cause in OUTCOMES[1:]:

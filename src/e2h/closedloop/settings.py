@@ -10,11 +10,27 @@ from e2h.settings import section
 
 @dataclass(frozen=True, kw_only=True)
 class ProtocolSettings:
-    """``closedloop.protocol``: the attempt's fixed timing, s; None → the synthetic protocol's."""
+    """``closedloop.protocol``: the attempt's fixed timing, s. ``fixation_s``, ``cue_s``,
+    ``thinking_s``: None → the synthetic protocol's; ``decide_s``: the subject's answer after the
+    motion ends; ``rest_s``: before the next attempt; ``fall_reset_s``: putting a fallen robot
+    back on its feet (instead of its return to the stance)."""
 
     fixation_s: float | None = None
     cue_s: float | None = None
     thinking_s: float | None = None
+    decide_s: float = 2.0
+    rest_s: float = 2.0
+    fall_reset_s: float = 20.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class ReturnStanceSettings:
+    """``closedloop.return_stance``: the way back to the start stance after an attempt
+    (:mod:`e2h.closedloop.stance`): joint speed, rad/s; seconds standing still; shortest way, s."""
+
+    joint_speed_rad_s: float = 1.0
+    settle_s: float = 0.5
+    min_s: float = 0.5
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -47,5 +63,6 @@ class ClosedLoopSettings:
     episodes_per_intent: int = 10
     rollouts_per_clip: int = 2
     protocol: ProtocolSettings = field(default_factory=ProtocolSettings)
+    return_stance: ReturnStanceSettings = field(default_factory=ReturnStanceSettings)
     feedback_aware: FeedbackAwareSettings = field(default_factory=FeedbackAwareSettings)
     report: ClosedLoopReportSettings = field(default_factory=ClosedLoopReportSettings)

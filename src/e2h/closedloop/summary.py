@@ -20,7 +20,8 @@ from e2h.io_utils import atomic_path
 SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller", "episodes",
                    "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
-                   "mean_decode_s", "mean_generation_s", "mean_execution_s", "fail_decoding",
+                   "mean_decode_s", "mean_generation_s", "mean_execution_s", "mean_decide_s",
+                   "mean_return_s", "mean_rest_s", "fail_decoding",
                    "fail_fell", "fail_wrong_motion", "fail_no_motion",
                    "exec_success_given_decoded", "wrong_decode_share_of_successes")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
