@@ -246,6 +246,10 @@ class WorkflowPaths:
     def closed_loop(self, subject: str, vocab: str, strategy: str) -> Path:
         return self.closedloop_dir / f"sub-{subject}_vocab-{vocab}_{strategy}.json"
 
+    def fresh_trials(self, subject: str, vocab: str) -> Path:
+        """A synthetic subject's fresh trials of one vocabulary (``e2h closedloop fresh``)."""
+        return self.closedloop_dir / f"sub-{subject}" / f"fresh_vocab-{vocab}.tsv"
+
     @property
     def closed_loop_summary(self) -> Path:
         """summary.tsv (+ .md, and success_vs_budget.png beside it)."""

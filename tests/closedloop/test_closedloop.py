@@ -9,11 +9,12 @@ import numpy as np
 import pandas as pd
 import pytest
 
+from e2h.closedloop.adaptation import adaptation_levels, level_after
 from e2h.closedloop.episode import AttemptTiming, classify, run_episode
 from e2h.closedloop.episodes import attempt_timing, closed_loop_episodes
 from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable, policy_assignment
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
-from e2h.closedloop.settings import ClosedLoopSettings, ProtocolSettings
+from e2h.closedloop.settings import AdaptationSettings, ClosedLoopSettings, ProtocolSettings
 from e2h.closedloop.strategies import FeedbackAwareStrategy, NaiveStrategy, make_strategy
 from e2h.closedloop.summary import (
     PAPER_SUCCESS,
@@ -296,7 +297,6 @@ def test_the_attempt_cycle_counts_decision_return_rest_and_the_reset_after_a_fal
     """wrong keyword (robot walks back 1.5 s) → wrong keyword that falls (reset by hand) →
     success: each part of the cycle lands in the attempt and in the time to success."""
     proba = np.array([[0.1, 0.1, 0.8], [0.1, 0.8, 0.1], [0.8, 0.1, 0.1]])
-    pool = TrialPool.from_predictions(predictions(tmp_path / "p.tsv", proba, ["running"] * 3))
     robot = executions([
         {"keyword": "walking", "clip": "w", "fell": False, "executed_s": 3.0, "judged": "walking",
          "file": "w.npz", "return_s": 1.5, "return_fell": False},
@@ -311,7 +311,7 @@ def test_the_attempt_cycle_counts_decision_return_rest_and_the_reset_after_a_fal
         def __init__(self):
             self.i = -1
 
-        def draw(self):
+        def draw(self, level_db=0.0):
             self.i += 1
             return f"t{self.i}", proba[self.i]
 
@@ -329,3 +329,39 @@ def test_the_attempt_cycle_counts_decision_return_rest_and_the_reset_after_a_fal
     summary = summarize([episode])
     assert summary["mean_return_s"] == pytest.approx((1.5 + 20.0) / 3)
     assert summary["mean_decide_s"] == 2.0
+
+
+def test_adaptation_levels_and_the_level_of_each_attempt():
+    assert adaptation_levels(AdaptationSettings(steps_db=(0.0, 1.0), cap_db=3.0)) == \
+        [0.0, 1.0, 2.0, 3.0]
+    assert adaptation_levels(AdaptationSettings(steps_db=(2.0,), cap_db=3.0)) == [0.0, 2.0, 3.0]
+    assert adaptation_levels(AdaptationSettings(steps_db=(0.0,), cap_db=3.0)) == [0.0]
+    assert [level_after(f, 2.0, 3.0) for f in range(4)] == [0.0, 2.0, 3.0, 3.0]
+    assert level_after(5, 0.0, 3.0) == 0.0
+
+
+def test_an_adapting_subject_draws_each_attempt_at_its_level(tmp_path):
+    """Fresh trials at levels 0 / 1 / 2 dB: the trial at level 0 is wrong, the ones above
+    right; with a 1 dB step the second attempt succeeds, without adaptation none does."""
+    rows = [("running", 0.0, [0.1, 0.8, 0.1])] * 3 + [("running", 1.0, [0.8, 0.1, 0.1])] * 3 \
+        + [("running", 2.0, [0.8, 0.1, 0.1])] * 3
+    table = pd.DataFrame([r[2] for r in rows], columns=[f"p_{w}" for w in WORDS])
+    table.insert(0, "true", [r[0] for r in rows])
+    table.insert(0, "trial_id", [f"t{i}" for i in range(len(rows))])
+    table.insert(0, "level_db", [r[1] for r in rows])
+    table.insert(0, "decoder", "conformer")
+    path = tmp_path / "fresh.tsv"
+    table.to_csv(path, sep="\t", index=False)
+    pool = TrialPool.from_predictions(path, "conformer")
+    assert pool.levels() == [0.0, 1.0, 2.0]
+    with pytest.raises(E2HInputError, match="decoder"):
+        TrialPool.from_predictions(path, "csp")
+    outcomes = {}
+    for step in (0.0, 1.0):
+        rng = np.random.default_rng(0)
+        episode = run_episode("running", WORDS, MOTION_OF, pool.sampler("running", rng),
+                              NaiveStrategy(), perfect_robot(), TIMING, 60.0, rng,
+                              adaptation_db=step, cap_db=3.0)
+        outcomes[step] = [(a.level_db, a.outcome) for a in episode.attempts]
+    assert outcomes[1.0] == [(0.0, "decoding"), (1.0, "success")]
+    assert {o for _, o in outcomes[0.0]} == {"decoding"} and len(outcomes[0.0]) > 2

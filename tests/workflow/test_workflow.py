@@ -60,24 +60,39 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
     summary = pd.read_csv(tiny_run / "results/closedloop/summary.tsv", sep="\t",
                           dtype={"subject": str, "vocab": str})
     per_subject = summary[summary["subject"] != "mean"]
+    steps = loop["adaptation"]["steps_db"]
     assert len(per_subject) == 2 * 2 * len(loop["strategies"]) * len(loop["decoders"]) * len(
-        loop["controllers"])
+        loop["controllers"]) * len(steps)
+    assert set(per_subject["trials"]) == {"fresh"}
+    assert set(per_subject["adaptation_db"]) == set(steps)
     assert set(summary["subject"]) == {"01", "02", "mean"}
     assert summary["success_rate"].between(0, 1).all()
     result = json.loads((tiny_run / "results/closedloop/sub-01_vocab-6_naive.json").read_text())
-    run = next(r for r in result["runs"]
-               if (r["decoder"], r["controller"]) == ("conformer", "policy"))
+    adapting = max(steps)
+    run = next(r for r in result["runs"] if (r["decoder"], r["controller"], r["adaptation_db"])
+               == ("conformer", "policy", adapting))
     episodes = run["episodes"]
     assert len(episodes) == 6 * loop["episodes_per_intent"]
+    fresh = pd.read_csv(tiny_run / "results/closedloop/sub-01/fresh_vocab-6.tsv", sep="\t")
     for episode in episodes:  # every attempt ends inside the budget; success ends the episode
         ends = [a["ends_at_s"] for a in episode["attempts"]]
         assert all(e <= result["budget_s"] for e in ends) and ends == sorted(ends)
         outcomes = [a["outcome"] for a in episode["attempts"]]
         assert "success" not in outcomes[:-1]
         assert episode["success"] == (outcomes[-1:] == ["success"])
+        # the subject adapts: one step up per failed attempt, up to the cap; fresh trials
+        levels = [a["level_db"] for a in episode["attempts"]]
+        assert levels == [min(i * adapting, loop["adaptation"]["cap_db"])
+                          for i in range(len(levels))]
+        assert {a["trial_id"] for a in episode["attempts"]} <= set(fresh["trial_id"])
+        for attempt in episode["attempts"][:-1]:  # the cycle after a failure
+            assert attempt["return_s"] > 0 and attempt["rest_s"] == \
+                loop["protocol"]["rest_s"]
     executions = pd.read_csv(tiny_run / "results/closedloop/executions.tsv", sep="\t")
     # every generated clip: rollouts with the policy, and once as it is (kinematic)
     assert (executions["controller"] == "policy").sum() == 6 * loop["rollouts_per_clip"]
+    standing = executions[~executions["fell"].astype(bool)]  # then it walked back and was timed
+    assert (standing["return_s"] > 0).all()
     assert (executions["controller"] == "kinematic").sum() == 6
     for name in executions["file"]:
         assert (tiny_run / "results/closedloop/executions" / name).is_file()

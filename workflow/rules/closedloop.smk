@@ -20,6 +20,17 @@ if _unknown:
     )
 
 
+# Fresh trials from the subject's generator: synthetic subjects only (real recordings replay
+# their held-out trials, without adaptation)
+CL_FRESH = PATHS.is_synthetic and CLOSEDLOOP.fresh.enabled
+
+
+def fresh_trials_option(wildcards):
+    if not CL_FRESH:
+        return ""
+    return f"--fresh-trials {PATHS.fresh_trials(wildcards.subject, wildcards.vocab)}"
+
+
 wildcard_constraints:
     strategy="|".join(CL_STRATEGIES),
 
@@ -64,6 +75,41 @@ rule execute_motions:
         " --table {output.table} --latency {output.latency} > {log} 2>&1"
 
 
+rule fresh_trials:
+    input:
+        ica=PATHS.preprocess_outputs("{subject}")["ica"],
+        summary=PATHS.preprocess_outputs("{subject}")["summary"],
+        features=PATHS.features("{subject}"),
+        models=[
+            PATHS.decoder_dir("{subject}", v, d) / "model.pt"
+            for v in ("6", "24")
+            for d in CL_DECODERS
+        ],
+    output:
+        vocab6=PATHS.fresh_trials("{subject}", "6"),
+        vocab24=PATHS.fresh_trials("{subject}", "24"),
+    params:
+        cfg=stage_config("vocabulary", "synth", "preprocess", "features", "decoder", "closedloop"),
+        eeg_dir=lambda w: PATHS.eeg_dir(w.subject),
+        dirs6=lambda w: [PATHS.decoder_dir(w.subject, "6", d) for d in CL_DECODERS],
+        dirs24=lambda w: [PATHS.decoder_dir(w.subject, "24", d) for d in CL_DECODERS],
+    log:
+        "logs/closedloop/fresh_sub-{subject}.log",
+    benchmark:
+        "benchmarks/closedloop/fresh_sub-{subject}.tsv"
+    threads: 1
+    resources:
+        mem_mb=decode_mem_mb,
+        runtime=20,
+    conda:
+        "../../envs/eeg.yaml"
+    shell:
+        "e2h closedloop fresh --config-json {params.cfg} --subject {wildcards.subject}"
+        " --eeg-dir {params.eeg_dir} --features {input.features}"
+        " --decoders-6 {params.dirs6} --decoders-24 {params.dirs24}"
+        " --out-6 {output.vocab6} --out-24 {output.vocab24} > {log} 2>&1"
+
+
 rule closed_loop:
     input:
         predictions=lambda w: [
@@ -73,11 +119,13 @@ rule closed_loop:
         features=PATHS.features("{subject}"),
         executions=PATHS.executions_table,
         latency=PATHS.generation_latency,
+        fresh=lambda w: [PATHS.fresh_trials(w.subject, w.vocab)] if CL_FRESH else [],
     output:
         PATHS.closed_loop("{subject}", "{vocab}", "{strategy}"),
     params:
         cfg=stage_config("vocabulary", "features", "decoder", "synth", "closedloop"),
         dirs=lambda w: [PATHS.decoder_dir(w.subject, w.vocab, d) for d in CL_DECODERS],
+        fresh=fresh_trials_option,
     log:
         "logs/closedloop/sub-{subject}_vocab-{vocab}_{strategy}.log",
     benchmark:
@@ -92,7 +140,7 @@ rule closed_loop:
         "e2h closedloop episodes --config-json {params.cfg} --subject {wildcards.subject}"
         " --vocab {wildcards.vocab} --strategy {wildcards.strategy} --decoder-dirs {params.dirs}"
         " --features {input.features} --executions {input.executions}"
-        " --latency {input.latency} --out {output} > {log} 2>&1"
+        " --latency {input.latency} {params.fresh} --out {output} > {log} 2>&1"
 
 
 rule closed_loop_summary:

@@ -890,6 +890,31 @@ properties:
           decide_s: {description: "The subject's accept/retry answer after the motion ends (they watched it during the execution).", type: number, minimum: 0, default: 2.0}
           rest_s: {description: "Rest after a failed attempt, before the next fixation.", type: number, minimum: 0, default: 2.0}
           fall_reset_s: {description: "Putting a fallen robot back on its feet at the stance (replaces the return to the stance after a fall).", type: number, minimum: 0, default: 20.0}
+      fresh:
+        description: >
+          Fresh trials (synthetic subjects; src/e2h/closedloop/fresh.py, rule fresh_trials): every
+          attempt draws a new trial from the subject's own generator (same subject model and
+          session), with its artefacts, cleaned by the subject's fitted preprocessing and decoded
+          by each closed-loop decoder's final model. Off, or real recordings: attempts replay the
+          decoders' held-out trials.
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          enabled: {description: "Draw fresh trials for synthetic subjects.", type: boolean, default: true}
+          trials_per_keyword: {description: "Fresh trials per keyword and adaptation level (drawn without replacement within an episode, reshuffled when used up).", type: integer, minimum: 1, default: 5}
+          session: {description: "The session whose subject model draws them.", type: integer, minimum: 1, default: 1}
+      adaptation:
+        description: >
+          The subject adapts after a failure: each failed attempt raises its SNR by a step (dB) up
+          to cap_db, the paper's neural feedback. One closed-loop condition per step; 0 = no
+          adaptation. Needs fresh trials (synthetic subjects): real recordings run step 0 only.
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          steps_db: {description: "SNR increase per failed attempt, dB, one condition each.", type: array, items: {type: number, minimum: 0}, minItems: 1, uniqueItems: true, default: [0.0, 1.0]}
+          cap_db: {description: "The largest SNR increase, dB.", type: number, minimum: 0, default: 3.0}
       return_stance:
         description: The robot's way back to its start stance after a failed attempt (src/e2h/closedloop/stance.py), executed by the same controller in MuJoCo during the execution measurement.
         type: object

@@ -1,9 +1,10 @@
-"""``e2h closedloop execute | episodes | summary | report``: each parses its arguments, builds
-the settings, calls one library function and logs one MLflow run (:func:`e2h.tracking.log_run`;
-``report`` logs none).
+"""``e2h closedloop execute | fresh | episodes | summary | report``: each parses its arguments,
+builds the settings, calls one library function and logs one MLflow run
+(:func:`e2h.tracking.log_run`; ``report`` logs none).
 
 The actions run in different environments (``workflow/rules/closedloop.smk``): ``execute`` and
-``report`` need MuJoCo (the control env), ``episodes`` the decoders (the EEG env, no MuJoCo),
+``report`` need MuJoCo (the control env), ``fresh`` and ``episodes`` the decoders (the EEG env,
+no MuJoCo),
 ``summary`` neither (the report env, no torch). So each action imports its heavy library where
 it runs, and this module's own imports stay light.
 """
@@ -60,8 +61,25 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--features", required=True, type=Path, help="the subject's features.npz")
     p.add_argument("--executions", required=True, type=Path, help="executions.tsv")
     p.add_argument("--latency", required=True, type=Path, help="generation latency json")
+    p.add_argument("--fresh-trials", type=Path, default=None,
+                   help="the subject's fresh trials of this vocabulary (e2h closedloop fresh); "
+                        "default: replay the decoders' held-out trials")
     p.add_argument("--out", required=True, type=Path)
     p.set_defaults(func=run_closed_loop)
+
+    p = subparsers.add_parser("fresh", help="fresh trials of a synthetic subject at every "
+                              "adaptation level, decoded by each closed-loop decoder")
+    add_config_argument(p)
+    p.add_argument("--subject", required=True)
+    p.add_argument("--eeg-dir", required=True, type=Path,
+                   help="the subject's preprocessing outputs (results/eeg/sub-XX)")
+    p.add_argument("--features", required=True, type=Path, help="the subject's features.npz")
+    p.add_argument("--decoders-6", required=True, type=Path, nargs="+",
+                   help="the closed-loop decoders' folders of the 6-word vocabulary")
+    p.add_argument("--decoders-24", required=True, type=Path, nargs="+")
+    p.add_argument("--out-6", required=True, type=Path)
+    p.add_argument("--out-24", required=True, type=Path)
+    p.set_defaults(func=run_fresh_trials)
 
     p = subparsers.add_parser("summary", help="success within the budget per "
                               "subject, vocabulary, strategy and decoder (+ mean)")
@@ -138,14 +156,44 @@ def run_closed_loop(args: argparse.Namespace) -> int:
     metrics = closed_loop_episodes(
         settings, args.subject, args.vocab, args.strategy, args.decoder_dirs, args.executions,
         args.latency, decode_seconds, from_config(SynthEEGSettings, config).protocol,
-        from_config(VocabularySettings, config).word_motions(), int(config["seed"]), args.out)
+        from_config(VocabularySettings, config).word_motions(), int(config["seed"]), args.out,
+        args.fresh_trials)
     log_run(config, RunKey("closed_loop", subject=args.subject, vocab=args.vocab,
                            extra=(("strategy", args.strategy),)),
             params={"strategy": args.strategy, "budget_s": settings.budget_s,
                     "episodes_per_intent": settings.episodes_per_intent,
                     "decoders": ",".join(f.name for f in args.decoder_dirs),
-                    "controllers": ",".join(settings.controllers)},
+                    "controllers": ",".join(settings.controllers),
+                    "trials": "fresh" if args.fresh_trials else "recorded"},
             metrics=metrics, artifacts=[args.out])
+    return 0
+
+
+def run_fresh_trials(args: argparse.Namespace) -> int:
+    # heavy: torch, MNE and the decoders (the EEG env only)
+    import torch
+
+    from e2h.closedloop.fresh import fresh_predictions
+    from e2h.decode.settings import DecoderSettings, FeatureSettings
+    from e2h.eeg.settings import PreprocessSettings
+
+    torch.set_num_threads(1)
+    config = args.config
+    settings = from_config(ClosedLoopSettings, config)
+    vocabulary = from_config(VocabularySettings, config)
+    metrics = fresh_predictions(
+        from_config(SynthEEGSettings, config), vocabulary.words, vocabulary.subset6,
+        int(config["seed"]), args.subject, args.eeg_dir, args.features,
+        {"6": args.decoders_6, "24": args.decoders_24},
+        tuple(from_config(PreprocessSettings, config).band), from_config(FeatureSettings, config),
+        from_config(DecoderSettings, config), settings.fresh, settings.adaptation,
+        {"6": args.out_6, "24": args.out_24})
+    log_run(config, RunKey("fresh_trials", subject=args.subject),
+            params={"trials_per_keyword": settings.fresh.trials_per_keyword,
+                    "session": settings.fresh.session,
+                    "steps_db": ",".join(f"{s:g}" for s in settings.adaptation.steps_db),
+                    "cap_db": settings.adaptation.cap_db},
+            metrics=metrics, artifacts=[args.out_6, args.out_24])
     return 0
 
 

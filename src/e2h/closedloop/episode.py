@@ -20,6 +20,7 @@ from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
+from e2h.closedloop.adaptation import level_after
 from e2h.closedloop.executions import Execution, ExecutionTable
 from e2h.closedloop.strategies import Strategy
 from e2h.closedloop.trials import TrialSampler
@@ -65,6 +66,7 @@ class Attempt:
     decide_s: float = 0.0
     return_s: float = 0.0  # after the attempt: back to the stance (or reset after a fall)
     rest_s: float = 0.0
+    level_db: float = 0.0  # the subject's SNR increase (adaptation) at this attempt
 
     @property
     def seconds(self) -> float:
@@ -112,13 +114,15 @@ def return_seconds(execution: Execution | None, timing: AttemptTiming) -> float:
 
 def run_episode(intent: str, keywords: Sequence[str], motion_of: Mapping[str, str],
                 sampler: TrialSampler, strategy: Strategy, executions: ExecutionTable,
-                timing: AttemptTiming, budget_s: float, rng: np.random.Generator
-                ) -> EpisodeResult:
+                timing: AttemptTiming, budget_s: float, rng: np.random.Generator,
+                adaptation_db: float = 0.0, cap_db: float = 0.0) -> EpisodeResult:
     """Attempts of ``intent`` until one succeeds or the next would end after ``budget_s``.
 
     Args:
         keywords: the decoder's classes, in probability order.
         motion_of: vocabulary word → the motion keyword the robot performs for it.
+        adaptation_db, cap_db: the subject's SNR rises by ``adaptation_db`` per failed attempt,
+            up to ``cap_db`` (the sampler draws trials at that level).
     """
     intended_motion = motion_of[intent]
     history: list[np.ndarray] = []
@@ -126,7 +130,8 @@ def run_episode(intent: str, keywords: Sequence[str], motion_of: Mapping[str, st
     result = EpisodeResult(intent, False, None)
     elapsed = 0.0
     while True:
-        trial_id, proba = sampler.draw()
+        level = level_after(len(result.attempts), adaptation_db, cap_db)
+        trial_id, proba = sampler.draw(level)
         history.append(proba)
         choice = strategy.choose(history, rejected)
         decoded = keywords[choice]
@@ -152,7 +157,7 @@ def run_episode(intent: str, keywords: Sequence[str], motion_of: Mapping[str, st
             judged=execution.judged if execution else "", outcome=outcome,
             protocol_s=timing.protocol_s, decode_s=timing.decode_s, generation_s=generation_s,
             execution_s=execution_s, ends_at_s=elapsed, decide_s=timing.decide_s,
-            return_s=after[0], rest_s=after[1]))
+            return_s=after[0], rest_s=after[1], level_db=level))
         if outcome == "success":
             result.success = True
             result.time_to_success_s = elapsed

@@ -14,6 +14,7 @@ import json
 import logging
 import zlib
 from collections.abc import Callable, Mapping, Sequence
+from itertools import product
 from pathlib import Path
 from typing import Any
 
@@ -57,10 +58,12 @@ def episode_seed(seed: int, subject: str, vocab: str, decoder: str, index: int) 
 
 def run_decoder_episodes(pool: TrialPool, decoder: str, subject: str, vocab: str,
                          strategy: Strategy, executions: ExecutionTable, timing: AttemptTiming,
-                         settings: ClosedLoopSettings, motion_of: Mapping[str, str], seed: int
-                         ) -> list[EpisodeResult]:
+                         settings: ClosedLoopSettings, motion_of: Mapping[str, str], seed: int,
+                         adaptation_db: float = 0.0) -> list[EpisodeResult]:
     """``episodes_per_intent`` episodes of every intent of ``pool`` (round-robin over intents);
-    ``motion_of``: vocabulary word → the motion the robot performs, ``seed``: the root seed."""
+    ``motion_of``: vocabulary word → the motion the robot performs, ``seed``: the root seed,
+    ``adaptation_db``: the subject's SNR step per failed attempt (capped at
+    ``closedloop.adaptation.cap_db``)."""
     episodes = []
     index = 0
     for _ in range(int(settings.episodes_per_intent)):
@@ -69,7 +72,9 @@ def run_decoder_episodes(pool: TrialPool, decoder: str, subject: str, vocab: str
             index += 1
             episodes.append(run_episode(intent, pool.keywords, motion_of,
                                         pool.sampler(intent, rng), strategy, executions,
-                                        timing, float(settings.budget_s), rng))
+                                        timing, float(settings.budget_s), rng,
+                                        float(adaptation_db),
+                                        float(settings.adaptation.cap_db)))
     return episodes
 
 
@@ -85,13 +90,16 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                          strategy_name: str, decoder_dirs: Sequence[Path],
                          executions_path: Path, latency_path: Path,
                          decode_seconds: DecodeSeconds, synthetic_protocol: SynthProtocolSettings,
-                         motion_of: Mapping[str, str], seed: int, out: Path
-                         ) -> dict[str, float]:
-    """Every decoder × controller's episodes; the result JSON ``out`` (summary, timing,
-    success curve over :func:`~e2h.closedloop.metrics.budget_grid`, every episode).
+                         motion_of: Mapping[str, str], seed: int, out: Path,
+                         fresh_trials: Path | None = None) -> dict[str, float]:
+    """Every decoder × adaptation step × controller's episodes; the result JSON ``out``
+    (summary, timing, success curve over :func:`~e2h.closedloop.metrics.budget_grid`, every
+    episode).
 
     Args:
         decoder_dirs: decoder folders (``predictions.tsv``), named by the decoder.
+        fresh_trials: the subject's fresh trials of this vocabulary (``e2h closedloop fresh``);
+            None: the decoders' held-out trials, and no adaptation (step 0 only).
         decode_seconds: the decoder's time per trial (the decode stage measures it).
         synthetic_protocol: ``synth.eeg.protocol`` (``fixation_s``, ``cue_s``, ``speech_s``).
         motion_of: vocabulary word → motion keyword; ``seed``: the config's root seed.
@@ -106,23 +114,29 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                                "budget_s": float(settings.budget_s),
                                "budgets_s": budgets.tolist(), "runs": []}
     metrics: dict[str, float] = {}
+    steps = tuple(settings.adaptation.steps_db) if fresh_trials is not None else (0.0,)
     for folder in decoder_dirs:
         decoder = folder.name
-        pool = TrialPool.from_predictions(folder / "predictions.tsv")
+        pool = (TrialPool.from_predictions(fresh_trials, decoder) if fresh_trials is not None
+                else TrialPool.from_predictions(folder / "predictions.tsv"))
         timing = attempt_timing(settings.protocol, synthetic_protocol,
                                 decode_seconds(decoder, folder))
-        for controller, executions in tables.items():
+        for step, (controller, executions) in product(steps, tables.items()):
             episodes = run_decoder_episodes(pool, decoder, subject, vocab, strategy, executions,
-                                            timing, settings, motion_of, seed)
+                                            timing, settings, motion_of, seed, step)
             summary = summarize(episodes)
             payload["runs"].append({
-                "decoder": decoder, "controller": controller, "summary": summary,
+                "decoder": decoder, "controller": controller, "adaptation_db": float(step),
+                "trials": "recorded" if fresh_trials is None else "fresh",
+                "summary": summary,
                 "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
                 "success_curve": success_curve(episodes, budgets).tolist(),
                 "episodes": [e.to_dict() for e in episodes]})
-            metrics |= {f"{decoder}.{controller}.{k}": v for k, v in summary.items()}
-            log.info("sub-%s vocab-%s %s %s %s: success %.3f, attempts %.2f, attempt top-1 "
-                     "%.3f", subject, vocab, strategy_name, decoder, controller,
-                     summary["success_rate"], summary["mean_attempts"], summary["attempt_top1"])
+            prefix = f"{decoder}.{controller}" + (f".adapt{step:g}" if step else "")
+            metrics |= {f"{prefix}.{k}": v for k, v in summary.items()}
+            log.info("sub-%s vocab-%s %s %s %s adaptation %g dB: success %.3f, attempts %.2f, "
+                     "attempt top-1 %.3f", subject, vocab, strategy_name, decoder, controller,
+                     step, summary["success_rate"], summary["mean_attempts"],
+                     summary["attempt_top1"])
     write_json(out, payload)
     return metrics

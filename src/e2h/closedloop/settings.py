@@ -50,6 +50,26 @@ class ClosedLoopReportSettings:
     frames: int = 5
 
 
+@dataclass(frozen=True, kw_only=True)
+class FreshTrialsSettings:
+    """``closedloop.fresh``: a synthetic subject's attempts draw new trials from its generator
+    (:mod:`e2h.closedloop.fresh`): on/off, trials per keyword and adaptation level, the session
+    whose subject model draws them."""
+
+    enabled: bool = True
+    trials_per_keyword: int = 5
+    session: int = 1
+
+
+@dataclass(frozen=True, kw_only=True)
+class AdaptationSettings:
+    """``closedloop.adaptation``: SNR increase per failed attempt, dB, one loop condition per
+    step (0 = the subject does not adapt); the largest increase, dB."""
+
+    steps_db: tuple[float, ...] = (0.0, 1.0)
+    cap_db: float = 3.0
+
+
 @section("closedloop")
 @dataclass(frozen=True, kw_only=True)
 class ClosedLoopSettings:
@@ -64,5 +84,7 @@ class ClosedLoopSettings:
     rollouts_per_clip: int = 2
     protocol: ProtocolSettings = field(default_factory=ProtocolSettings)
     return_stance: ReturnStanceSettings = field(default_factory=ReturnStanceSettings)
+    fresh: FreshTrialsSettings = field(default_factory=FreshTrialsSettings)
+    adaptation: AdaptationSettings = field(default_factory=AdaptationSettings)
     feedback_aware: FeedbackAwareSettings = field(default_factory=FeedbackAwareSettings)
     report: ClosedLoopReportSettings = field(default_factory=ClosedLoopReportSettings)

@@ -17,7 +17,8 @@ import pandas as pd
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path
 
-SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller", "episodes",
+SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller",
+                   "adaptation_db", "trials", "episodes",
                    "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
                    "mean_decode_s", "mean_generation_s", "mean_execution_s", "mean_decide_s",
@@ -25,6 +26,7 @@ SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "contro
                    "fail_fell", "fail_wrong_motion", "fail_no_motion",
                    "exec_success_given_decoded", "wrong_decode_share_of_successes")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
+CONDITION = ("vocab", "strategy", "decoder", "controller", "adaptation_db")
 
 
 def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -36,22 +38,26 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             n_words = len({e["intent"] for e in run["episodes"]})
             rows.append({"subject": result["subject"], "vocab": result["vocab"],
                          "n_words": n_words, "strategy": result["strategy"],
-                         "decoder": run["decoder"], "controller": run["controller"]}
+                         "decoder": run["decoder"], "controller": run["controller"],
+                         "adaptation_db": float(run.get("adaptation_db", 0.0)),
+                         "trials": run.get("trials", "recorded")}
                         | run["summary"])
-    condition = ("vocab", "strategy", "decoder", "controller")
+    condition = CONDITION
     means = []
     for key in sorted({tuple(r[c] for c in condition) for r in rows}):
         mine = [r for r in rows if tuple(r[c] for c in condition) == key]
         mean = dict(zip(condition, key, strict=True)) | {"subject": "mean",
-                                                         "n_words": mine[0]["n_words"]}
-        for column in SUMMARY_COLUMNS[6:]:
+                                                         "n_words": mine[0]["n_words"],
+                                                         "trials": mine[0]["trials"]}
+        for column in SUMMARY_COLUMNS[SUMMARY_COLUMNS.index("episodes"):]:
             values = np.array([r.get(column, np.nan) for r in mine], float)
             mean[column] = (float(np.nanmean(values)) if np.isfinite(values).any()
                             else float("nan"))
         means.append(mean)
     order = {"naive": 0, "feedback_aware": 1}
     return sorted(rows + means, key=lambda r: (r["vocab"] != "6", r["controller"] != "policy",
-                                               r["decoder"], order.get(r["strategy"], 9),
+                                               r["decoder"], r["adaptation_db"],
+                                               order.get(r["strategy"], 9),
                                                r["subject"] == "mean", r["subject"]))
 
 
@@ -61,12 +67,13 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
     attempt time and the paper's success rate."""
     subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
     out = []
-    condition = ("vocab", "decoder", "controller", "strategy")
+    condition = CONDITION
     for mean in (r for r in rows if r["subject"] == "mean"):
         mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
                 and all(r[c] == mean[c] for c in condition)}
         row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
-               "robot": mean["controller"], "strategy": mean["strategy"]}
+               "robot": mean["controller"], "strategy": mean["strategy"],
+               "adaptation": _adaptation(mean)}
         row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
         row |= {"mean": _pct(mean["success_rate"]),
                 "decoder top-1": _pct(mean["first_attempt_top1"]),
@@ -83,9 +90,15 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
     return out
 
 
+def _adaptation(row: Mapping[str, Any]) -> str:
+    step = float(row.get("adaptation_db", 0.0))
+    return f"+{step:g} dB per failure" if step else "none"
+
+
 def _condition(row: Mapping[str, Any]) -> str:
+    adapts = f", adapts {_adaptation(row)}" if float(row.get("adaptation_db", 0.0)) else ""
     return (f"{row['n_words']} words, {row['decoder']}, {row['controller']}, "
-            f"{str(row['strategy']).replace('_', '-')}")
+            f"{str(row['strategy']).replace('_', '-')}{adapts}")
 
 
 def report_table(rows: Sequence[Mapping[str, Any]], per_subject: bool) -> pd.DataFrame:
@@ -94,7 +107,7 @@ def report_table(rows: Sequence[Mapping[str, Any]], per_subject: bool) -> pd.Dat
     column is in ``summary.tsv``. ``per_subject``: the ``mean`` rows with each subject's success
     in one cell (the summary report); otherwise the subject's own rows (its report)."""
     subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
-    condition = ("vocab", "decoder", "controller", "strategy")
+    condition = CONDITION
     shown = [r for r in rows if (r["subject"] == "mean") == per_subject]
     out = []
     for row in shown:
@@ -180,14 +193,16 @@ def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> Non
                 continue
             budgets = r["budgets_s"]
             for run in r["runs"]:
-                curves.setdefault((run["decoder"], run["controller"], r["strategy"]),
+                step = float(run.get("adaptation_db", 0.0))
+                curves.setdefault((run["decoder"], run["controller"], step, r["strategy"]),
                                   []).append(run["success_curve"])
         colours = {}
-        for (decoder, controller, strategy), values in sorted(curves.items()):
-            colour = colours.setdefault((decoder, controller), f"C{len(colours)}")
+        for (decoder, controller, step, strategy), values in sorted(curves.items()):
+            colour = colours.setdefault((decoder, controller, step), f"C{len(colours)}")
+            adapts = f", +{step:g} dB/failure" if step else ""
             ax.plot(budgets, 100 * np.mean(values, axis=0), color=colour,
                     ls="-" if strategy == "feedback_aware" else "--",
-                    label=f"{decoder}, {controller}, {strategy}")
+                    label=f"{decoder}, {controller}{adapts}, {strategy}")
         if budgets is not None and vocab in PAPER_SUCCESS:
             ax.plot([budgets[-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10, label="paper")
         ax.set(title=f"vocabulary {vocab}", xlabel="time budget (s)",
@@ -232,5 +247,7 @@ def closed_loop_summary(result_paths: Sequence[Path], budget_s: float, out_tsv: 
     with atomic_path(out_markdown) as tmp:
         tmp.write_text(summary_markdown(rows, float(budget_s)))
     plot_success_curves(results, curve)
-    return {f"{r['decoder']}.{r['controller']}.{r['strategy']}.vocab{r['vocab']}.success":
-            r["success_rate"] for r in rows if r["subject"] == "mean"}
+    return {f"{r['decoder']}.{r['controller']}.{r['strategy']}"
+            + (f".adapt{r['adaptation_db']:g}" if r["adaptation_db"] else "")
+            + f".vocab{r['vocab']}.success": r["success_rate"]
+            for r in rows if r["subject"] == "mean"}

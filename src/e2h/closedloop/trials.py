@@ -6,6 +6,10 @@ attempt of intent *k* draws one of the recorded trials of *k*, without replaceme
 episode (a subject does not produce the same trial twice; the pool is reshuffled when an episode
 uses every trial of *k*), and hands its probability vector to the retry strategy. Trials are real
 held-out decoder outputs, so per-attempt accuracy equals the decoder's held-out accuracy.
+
+A synthetic subject's fresh trials (:mod:`e2h.closedloop.fresh`) come in the same form, with the
+``decoder`` that decoded them and the SNR increase ``level_db`` they were drawn at: an attempt
+then draws from its adaptation level.
 """
 
 from __future__ import annotations
@@ -33,15 +37,22 @@ class TrialPool:
     keywords: tuple[str, ...]
     proba: dict[str, np.ndarray]
     trial_ids: dict[str, np.ndarray]
+    level_db: dict[str, np.ndarray] | None = None  # per keyword (n_trials_k,); None: all 0
 
     @classmethod
-    def from_predictions(cls, path: Path | str) -> TrialPool:
+    def from_predictions(cls, path: Path | str, decoder: str | None = None) -> TrialPool:
+        """The trials of a predictions table (only ``decoder``'s rows when it has a
+        ``decoder`` column, as fresh trials do)."""
         path = Path(path)
         try:
             table = pd.read_csv(path, sep="\t")
         except (OSError, pd.errors.ParserError) as err:
             raise E2HInputError(path, "<file>", f"not a readable predictions table ({err})"
                                 ) from None
+        if decoder is not None and "decoder" in table.columns:
+            table = table[table["decoder"] == decoder]
+            if table.empty:
+                raise E2HInputError(path, "decoder", f"no trials of {decoder!r}")
         columns = [c for c in table.columns if c.startswith(PROBA_PREFIX)]
         if not columns:
             raise E2HInputError(path, f"{PROBA_PREFIX}<keyword>", "no probability columns")
@@ -57,9 +68,14 @@ class TrialPool:
             raise E2HInputError(path, f"row {row}", "non-finite probability")
         ids = (table["trial_id"].astype(str).to_numpy() if "trial_id" in table.columns
                else np.arange(len(table)).astype(str))
-        proba = {k: values[table["true"].to_numpy() == k] for k in keywords}
-        trial_ids = {k: ids[table["true"].to_numpy() == k] for k in keywords}
-        return cls(keywords, proba, trial_ids)
+        truth = table["true"].to_numpy()
+        proba = {k: values[truth == k] for k in keywords}
+        trial_ids = {k: ids[truth == k] for k in keywords}
+        levels = None
+        if "level_db" in table.columns:
+            level = table["level_db"].to_numpy(float)
+            levels = {k: level[truth == k] for k in keywords}
+        return cls(keywords, proba, trial_ids, levels)
 
     def intents(self) -> list[str]:
         """Keywords with at least one recorded trial."""
@@ -68,19 +84,33 @@ class TrialPool:
     def sampler(self, intent: str, rng: np.random.Generator) -> TrialSampler:
         if intent not in self.proba or not len(self.proba[intent]):
             raise KeyError(f"no recorded trial of {intent!r}")
-        return TrialSampler(self.proba[intent], self.trial_ids[intent], rng)
+        levels = (self.level_db[intent] if self.level_db is not None
+                  else np.zeros(len(self.proba[intent])))
+        return TrialSampler(self.proba[intent], self.trial_ids[intent], rng, levels)
+
+    def levels(self) -> list[float]:
+        """The adaptation levels (dB) the pool has trials at."""
+        if self.level_db is None:
+            return [0.0]
+        return sorted({float(v) for values in self.level_db.values() for v in values})
 
 
 class TrialSampler:
-    """Draws one intent's trials without replacement, reshuffling when all were used."""
+    """Draws one intent's trials without replacement, reshuffling when all were used; at an
+    adaptation level, from that level's trials (the highest level the pool has up to it)."""
 
-    def __init__(self, proba: np.ndarray, trial_ids: np.ndarray, rng: np.random.Generator):
+    def __init__(self, proba: np.ndarray, trial_ids: np.ndarray, rng: np.random.Generator,
+                 level_db: np.ndarray | None = None):
         self._proba, self._ids, self._rng = proba, trial_ids, rng
-        self._order: list[int] = []
+        self._level = np.zeros(len(proba)) if level_db is None else np.asarray(level_db, float)
+        self._order: dict[float, list[int]] = {}
 
-    def draw(self) -> tuple[str, np.ndarray]:
-        """(trial id, probabilities (K,)) of the next trial."""
-        if not self._order:
-            self._order = list(self._rng.permutation(len(self._proba)))
-        index = self._order.pop()
+    def draw(self, level_db: float = 0.0) -> tuple[str, np.ndarray]:
+        """(trial id, probabilities (K,)) of the next trial at ``level_db``."""
+        available = self._level[self._level <= level_db + 1e-9]
+        level = float(available.max()) if len(available) else float(self._level.min())
+        if not self._order.get(level):
+            mine = np.flatnonzero(np.isclose(self._level, level))
+            self._order[level] = list(mine[self._rng.permutation(len(mine))])
+        index = self._order[level].pop()
         return str(self._ids[index]), self._proba[index]
