@@ -132,6 +132,22 @@ def report_table(rows: Sequence[Mapping[str, Any]], per_subject: bool) -> pd.Dat
     return pd.DataFrame(out)
 
 
+ATTEMPT_PARTS = {"mean_protocol_s": "protocol", "mean_decode_s": "decoding",
+                 "mean_generation_s": "generation", "mean_execution_s": "execution",
+                 "mean_decide_s": "decision", "mean_return_s": "back to stance",
+                 "mean_rest_s": "rest", "mean_attempt_s": "attempt"}
+
+
+def attempt_time_table(rows: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
+    """The attempt cycle broken down, s per attempt (mean over subjects), one row per condition:
+    the EEG protocol, decoding, generation, execution, the subject's decision, the robot's way
+    back to its stance (or its reset after a fall) and the rest after a failure."""
+    out = [{"condition": _condition(r)} | {name: _seconds(r[key])
+                                           for key, name in ATTEMPT_PARTS.items()}
+           for r in rows if r["subject"] == "mean"]
+    return pd.DataFrame(out)
+
+
 def report_table_caption(rows: Sequence[Mapping[str, Any]], budget_s: float,
                          per_subject: bool) -> str:
     """What :func:`report_table` shows, in one paragraph."""

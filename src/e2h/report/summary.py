@@ -8,7 +8,12 @@ from pathlib import Path
 import mne
 import pandas as pd
 
-from e2h.closedloop.summary import read_summary_rows, report_table, report_table_caption
+from e2h.closedloop.summary import (
+    attempt_time_table,
+    read_summary_rows,
+    report_table,
+    report_table_caption,
+)
 from e2h.control.evaluate import REPORT_COLUMNS
 from e2h.io_utils import atomic_path
 from e2h.reporting import html_table
@@ -46,6 +51,10 @@ def build_summary_report(accuracy_table: Path, closed_loop_summary: Path, budget
     table = report_table(rows, per_subject=True)
     report.add_html(f"<p>{caption}</p>" + html_table(table),
                     title="Closed-loop summary", section="Closed loop", tags=("closed-loop",))
+    report.add_html("<p>Seconds per attempt, mean over subjects and attempts; back to stance "
+                    "and rest follow failed attempts only (a fallen robot is reset instead of "
+                    "walking back).</p>" + html_table(attempt_time_table(rows)),
+                    title="Attempt time", section="Closed loop", tags=("closed-loop",))
     report.add_image(closed_loop_curve, title="Success vs time budget (mean over subjects)",
                      section="Closed loop", tags=("closed-loop",))
     report.add_html(_tsv_html(generation_eval), title="Real vs reconstruction vs generated",
