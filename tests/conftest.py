@@ -52,8 +52,11 @@ def mlflow_uri(tmp_path, monkeypatch) -> str:
 @pytest.fixture(scope="session")
 def tiny_run(tmp_path_factory):
     """One tiny-preset run of the default target (`all`: every stage in the DAG), shared by
-    every test that only reads its outputs; the umask is set so that file modes are known."""
-    workdir = tmp_path_factory.mktemp("tiny")
+    every test that only reads its outputs; the umask is set so that file modes are known.
+    ``E2H_TINY_RUN=<dir>`` reuses a finished tiny run there (a developer's shortcut: the
+    workflow is brought up to date in it first, so only what changed runs)."""
+    reuse = os.environ.get("E2H_TINY_RUN")
+    workdir = Path(reuse) if reuse else tmp_path_factory.mktemp("tiny")
     previous = os.umask(0o022)
     try:
         done = snakemake(workdir, "--config", "preset=tiny")

@@ -34,7 +34,7 @@ rule summary_report:
     output:
         report(PATHS.summary_report, category="Subject reports", labels={"subject": "all"}),
     params:
-        cfg=stage_config(),
+        cfg=stage_config("closedloop"),
         subjects=SUBJECTS,
     log:
         "logs/summary_report.log",
