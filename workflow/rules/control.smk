@@ -1,4 +1,4 @@
-# Whole-body control: physics check of the robot clips (pinocchio), dynamically feasible
+# Whole-body control: physics check of the robot clips (contact-wrench QP), dynamically feasible
 # references, AMP policies on SB3 PPO, evaluation against the open-loop replay baseline, renders.
 # control_targets() lists what `all` needs.
 

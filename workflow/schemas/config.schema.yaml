@@ -676,7 +676,7 @@ properties:
   control:
     description: >
       Whole-body control (src/e2h/control): the Tien Kung MuJoCo env, rewards, AMP on SB3 PPO,
-      dynamically feasible references, the pinocchio physics check, evaluation and rendering.
+      dynamically feasible references, the physics check (contact-wrench QP), evaluation and rendering.
     type: object
     default: {}
     additionalProperties: false
@@ -821,7 +821,16 @@ properties:
         default: {}
         additionalProperties: false
         properties:
-          friction: {description: "Friction coefficient of the contact-cone check.", type: number, exclusiveMinimum: 0, default: 1.0}
+          friction: {description: "Friction coefficient of the contact QP's friction pyramids (the MJCF's feet have 1.2; lower is conservative).", type: number, exclusiveMinimum: 0, default: 1.0}
+          window_s: {description: "Span of the Savitzky-Golay fit the velocities and accelerations come from, s (at least polyorder + 2 frames at the clip's rate).", type: number, exclusiveMinimum: 0, default: 0.15}
+          polyorder: {description: "Polynomial order of that fit.", type: integer, minimum: 2, maximum: 6, default: 3}
+          max_torque_ratio: {description: "A feasible clip's largest |joint torque| / effort limit.", type: number, exclusiveMinimum: 0, default: 1.0}
+          max_velocity_ratio: {description: "A feasible clip's largest |joint speed| / velocity limit.", type: number, exclusiveMinimum: 0, default: 1.0}
+          max_residual_over_weight: {description: "A frame is unsupported when the base wrench the contacts cannot supply (force / body weight and moment / (body weight x 1 m) as one vector) is longer than this.", type: number, exclusiveMinimum: 0, default: 0.03}
+          max_unsupported_frac: {description: "A feasible clip's largest share of unsupported frames.", type: number, minimum: 0, maximum: 1, default: 0.05}
+          max_penetration_cm: {description: "A feasible clip's deepest sole corner below the floor, cm.", type: number, minimum: 0, default: 2.0}
+          max_float_cm: {description: "A feasible clip's mean height of the lowest sole corner of feet labelled in contact, cm.", type: number, minimum: 0, default: 2.0}
+          max_skate_cm_s: {description: "A feasible clip's mean horizontal speed of feet labelled in contact in consecutive frames, cm/s.", type: number, minimum: 0, default: 5.0}
       eval:
         type: object
         default: {}

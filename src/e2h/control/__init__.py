@@ -1,5 +1,5 @@
 """Whole-body control of the robot in MuJoCo: the gymnasium env, rewards, AMP on SB3 PPO,
-dynamically feasible references, the pinocchio physics check, training, evaluation, rendering.
+dynamically feasible references, the physics check (contact QP), training, evaluation, rendering.
 
 Layout (one job per module, after amp-rsl-rl): :mod:`~e2h.control.settings` (the ``control``
 config section), :mod:`~.clips` (which policy runs on which clips; read at DAG build),
@@ -7,7 +7,8 @@ config section), :mod:`~.clips` (which policy runs on which clips; read at DAG b
 state), :mod:`~.observation` (the observation layout and reference rows), :mod:`~.falls`,
 :mod:`~.env`, :mod:`~.rewards`, :mod:`~.amp` (discriminator, replay buffer, the PPO subclass),
 :mod:`~.expert` (expert transitions), :mod:`~.feasibility` (the PHC-like step),
-:mod:`~.physics_check` (pinocchio), :mod:`~.train`, :mod:`~.policy` (loading a trained policy),
+:mod:`~.physics_check` (with :mod:`~.contact_qp`; validated by :mod:`~.validation`),
+:mod:`~.train`, :mod:`~.policy` (loading a trained policy),
 :mod:`~.release`, :mod:`~.evaluate`, :mod:`~.render`, :mod:`~.tables`, :mod:`~.commands` (the
 ``e2h control`` commands). The robot itself is :class:`e2h.robot.model.RobotModel`.
 """

@@ -30,8 +30,9 @@ log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("check-references", help="pinocchio physics check of robot clips "
-                              "(RNEA torques vs limits, root wrench, ZMP vs support polygon)")
+    p = subparsers.add_parser("check-references", help="physics check of robot clips (inverse "
+                              "dynamics, contact wrenches as a QP: torques vs limits, unsupported "
+                              "base wrench, contact geometry)")
     add_config_argument(p)
     p.add_argument("--clips", required=True, type=Path, nargs="+")
     p.add_argument("--out", required=True, type=Path, help="per-clip table (tsv)")

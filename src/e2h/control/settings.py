@@ -129,9 +129,19 @@ class FeasibilitySettings:
 
 @dataclass(frozen=True, kw_only=True)
 class PhysicsCheckSettings:
-    """``control.physics_check``: friction coefficient of the contact-cone check."""
+    """``control.physics_check``: the contact QP's friction, the derivative filter (window in
+    seconds, polynomial order) and the limits a feasible clip keeps (:mod:`.physics_check`)."""
 
     friction: float = 1.0
+    window_s: float = 0.15
+    polyorder: int = 3
+    max_torque_ratio: float = 1.0
+    max_velocity_ratio: float = 1.0
+    max_residual_over_weight: float = 0.03
+    max_unsupported_frac: float = 0.05
+    max_penetration_cm: float = 2.0
+    max_float_cm: float = 2.0
+    max_skate_cm_s: float = 5.0
 
 
 @dataclass(frozen=True, kw_only=True)
