@@ -52,7 +52,8 @@ wildcard_constraints:
 # functions beside rules).
 control_targets = partial(
     list,
-    [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "feasible_summary.tsv"]
+    [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "references.tsv",
+     CONTROL_DIR / "feasible_summary.tsv"]
     + [CONTROL_DIR / p / "eval.tsv" for p in POLICIES]
     + [CONTROL_DIR / p / "render" / f"{k}.gif" for p in POLICIES for k in POLICIES[p]],
 )
@@ -80,6 +81,32 @@ rule check_references:
     shell:
         "e2h control check-references --config-json {params.cfg} --clips {input}"
         " --out {output.table} --out-json {output.json} > {log} 2>&1"
+
+
+rule repair_references:
+    input:
+        [PATHS.robot_clip(c) for c in CONTROL_CLIPS],
+    output:
+        clips=[CONTROL_DIR / "references" / f"{c}.npz" for c in CONTROL_CLIPS],
+        table=report(CONTROL_DIR / "references.tsv", category="Control",
+                     subcategory="Repaired references"),
+        json=CONTROL_DIR / "references.json",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+        out_dir=CONTROL_DIR / "references",
+    log:
+        "logs/control/repair_references.log",
+    benchmark:
+        "benchmarks/control/repair_references.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+        runtime=_minutes(5, 0.1, len(CONTROL_CLIPS)),
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h control repair-references --config-json {params.cfg} --clips {input}"
+        " --out-dir {params.out_dir} --table {output.table} > {log} 2>&1"
 
 
 rule feasible_references:

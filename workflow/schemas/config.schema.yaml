@@ -831,6 +831,19 @@ properties:
           max_penetration_cm: {description: "A feasible clip's deepest sole corner below the floor, cm.", type: number, minimum: 0, default: 2.0}
           max_float_cm: {description: "A feasible clip's mean height of the lowest sole corner of feet labelled in contact, cm.", type: number, minimum: 0, default: 2.0}
           max_skate_cm_s: {description: "A feasible clip's mean horizontal speed of feet labelled in contact in consecutive frames, cm/s.", type: number, minimum: 0, default: 5.0}
+      repair:
+        description: "Reference repair (src/e2h/control/repair.py): contact cleanup, a pelvis consistent with the feet, time scaling."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          min_flight_s: {description: "Flight gaps in the contact labels shorter than this are closed (label noise, not jumps), s.", type: number, minimum: 0, default: 0.1}
+          pelvis_smoothing_s: {description: "Gaussian low-pass (sigma, s) of the pelvis's horizontal path, tried when the base wrench is unsupported.", type: number, exclusiveMinimum: 0, default: 0.2}
+          pelvis_passes: {description: "Passes of the centre-of-mass (cart-table) correction.", type: integer, minimum: 0, default: 3}
+          zmp_margin_m: {description: "How far inside the support polygon the corrected ZMP is put, m.", type: number, minimum: 0, default: 0.02}
+          max_shift_m: {description: "Largest centre-of-mass shift of one pass, m.", type: number, exclusiveMinimum: 0, default: 0.1}
+          smoothing: {description: "Weight of the smoothness of the pelvis shift (second differences).", type: number, minimum: 0, default: 0.05}
+          time_scales: {description: "Slow-down factors tried, smallest first, where torque or speed limits are exceeded.", type: array, items: {type: number, minimum: 1.0}, default: [1.25, 1.5, 2.0]}
       eval:
         type: object
         default: {}

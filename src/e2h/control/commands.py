@@ -1,6 +1,6 @@
-"""``e2h control check-references | feasible-references | train | evaluate | release |
-render``. Each parses its arguments, builds the settings, calls one library function and logs
-one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
+"""``e2h control check-references | repair-references | feasible-references | train | evaluate |
+release | render``. Each parses its arguments, builds the settings, calls one library function
+and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
 
 from __future__ import annotations
 
@@ -21,6 +21,7 @@ from e2h.control.feasibility import feasible_references
 from e2h.control.physics_check import check_references
 from e2h.control.release import release_policy
 from e2h.control.render import NoGLError, render_policy
+from e2h.control.repair import repair_references
 from e2h.control.settings import ControlSettings
 from e2h.robot.spec import RobotSpec, robot_spec_from_config
 from e2h.settings import as_dict, from_config
@@ -38,6 +39,15 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--out", required=True, type=Path, help="per-clip table (tsv)")
     p.add_argument("--out-json", required=True, type=Path)
     p.set_defaults(func=run_check_references)
+
+    p = subparsers.add_parser("repair-references", help="physics check, then repair what a "
+                              "simple transformation fixes (contacts, pelvis, time scaling) or "
+                              "mark the clip infeasible with the reason")
+    add_config_argument(p)
+    p.add_argument("--clips", required=True, type=Path, nargs="+")
+    p.add_argument("--out-dir", required=True, type=Path, help="one robot clip per input")
+    p.add_argument("--table", required=True, type=Path, help="per-clip table (tsv)")
+    p.set_defaults(func=run_repair_references)
 
     p = subparsers.add_parser("feasible-references", help="execute robot clips with PD tracking "
                               "and an annealed root assist; keep the executed trajectories")
@@ -109,6 +119,15 @@ def run_check_references(args: argparse.Namespace) -> int:
                                args.out, args.out_json)
     log_run(args.config, RunKey(stage="check_references"), params={"robot": spec.name},
             metrics=metrics, artifacts=[args.out, args.out_json])
+    return 0
+
+
+def run_repair_references(args: argparse.Namespace) -> int:
+    control, spec = _settings(args)
+    summary = repair_references(args.clips, spec, control.physics_check, control.repair,
+                                control.env.sim_dt, args.out_dir, args.table)
+    log_run(args.config, RunKey(stage="repair_references"), params=as_dict(control.repair),
+            metrics=summary, artifacts=[args.table, args.table.with_suffix(".json")])
     return 0
 
 

@@ -145,6 +145,21 @@ class PhysicsCheckSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
+class RepairSettings:
+    """``control.repair``: the shortest flight kept (s), the pelvis low-pass (s), centre-of-mass
+    passes, ZMP margin inside the support polygon (m), largest shift (m), smoothness of the
+    shift, the time-scaling factors tried (:mod:`.repair`)."""
+
+    min_flight_s: float = 0.1
+    pelvis_smoothing_s: float = 0.2
+    pelvis_passes: int = 3
+    zmp_margin_m: float = 0.02
+    max_shift_m: float = 0.1
+    smoothing: float = 0.05
+    time_scales: tuple[float, ...] = (1.25, 1.5, 2.0)
+
+
+@dataclass(frozen=True, kw_only=True)
 class EvalSettings:
     """``control.eval``: episodes per clip and controller, randomisation on or off."""
 
@@ -180,6 +195,7 @@ class ControlSettings:
     randomization: RandomizationSettings = field(default_factory=RandomizationSettings)
     feasibility: FeasibilitySettings = field(default_factory=FeasibilitySettings)
     physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
+    repair: RepairSettings = field(default_factory=RepairSettings)
     eval: EvalSettings = field(default_factory=EvalSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
 
