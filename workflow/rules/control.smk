@@ -21,6 +21,12 @@ TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
 )
 CONTROL_CLIPS = sorted({c for v in list(TRAIN_CLIPS.values()) + list(EVAL_CLIPS.values()) for c in v})
 FEASIBLE_CLIPS = sorted({c for v in TRAIN_CLIPS.values() for c in v})
+HELDOUT_CLIPS = sorted({c for p, v in EVAL_CLIPS.items() if not EVAL_SEEN[p] for c in v})
+# The trajectory optimiser: the training clips' repaired references (the experts), and with
+# control.optimiser.clips: all also the held-out clips as they are (an eval-table row).
+OPTIMISER_SPLITS = {"none": {}, "train": {"train": FEASIBLE_CLIPS},
+                    "all": {"train": FEASIBLE_CLIPS, "eval": HELDOUT_CLIPS}}[CONTROL.optimiser.clips]
+OPTIMISER_SPLITS = {s: c for s, c in OPTIMISER_SPLITS.items() if c}
 POLICY_SOURCE = (
     {p: PATHS.release_dir / p for p in POLICIES}
     if CONTROL.policy == "release"
@@ -55,6 +61,7 @@ control_targets = partial(
     [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "references.tsv",
      CONTROL_DIR / "feasible_summary.tsv"]
     + [CONTROL_DIR / p / "eval.tsv" for p in POLICIES]
+    + [CONTROL_DIR / f"optimiser_{s}.tsv" for s in OPTIMISER_SPLITS]
     + [CONTROL_DIR / p / "render" / f"{k}.gif" for p in POLICIES for k in POLICIES[p]],
 )
 
@@ -107,6 +114,42 @@ rule repair_references:
     shell:
         "e2h control repair-references --config-json {params.cfg} --clips {input}"
         " --out-dir {params.out_dir} --table {output.table} > {log} 2>&1"
+
+
+rule optimise_references:
+    input:
+        clips=lambda wc: [
+            CONTROL_DIR / "references" / f"{c}.npz" if wc.split == "train" else PATHS.robot_clip(c)
+            for c in OPTIMISER_SPLITS[wc.split]
+        ],
+        judge=PATHS.motion_model("judge"),
+    output:
+        table=report(CONTROL_DIR / "optimiser_{split}.tsv", category="Control",
+                     subcategory="Trajectory optimiser", labels={"clips": "{split}"}),
+        json=CONTROL_DIR / "optimiser_{split}.json",
+        trajectories=directory(CONTROL_DIR / "optimiser" / "{split}"),
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+    log:
+        "logs/control/optimise_references/{split}.log",
+    benchmark:
+        "benchmarks/control/optimise_references/{split}.tsv"
+    wildcard_constraints:
+        split="train|eval",
+    threads: 1
+    resources:
+        mem_mb=1500,
+        # measured: ~5 CPU s per clip-second at 16 samples x 1 iteration x 0.8 s horizon, i.e.
+        # ~0.25 min per 3 s clip; twice that as the limit, scaled with the work per step
+        runtime=lambda wc: _minutes(5, 0.04 * CONTROL.optimiser.samples
+                                    * CONTROL.optimiser.iterations * CONTROL.optimiser.horizon_s,
+                                    len(OPTIMISER_SPLITS[wc.split])),
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h control optimise --config-json {params.cfg} --clips {input.clips}"
+        " --judge {input.judge} --out-dir {output.trajectories} --table {output.table}"
+        " > {log} 2>&1"
 
 
 rule feasible_references:
@@ -169,6 +212,10 @@ rule evaluate_policy:
         clips=lambda wc: [PATHS.robot_clip(c) for c in EVAL_CLIPS[wc.policy]],
         policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
         judge=PATHS.motion_model("judge"),
+        optimiser=lambda wc: (
+            [CONTROL_DIR / "optimiser_eval.json"]
+            if "eval" in OPTIMISER_SPLITS and not EVAL_SEEN[wc.policy] else []
+        ),
     output:
         json=CONTROL_DIR / "{policy}" / "eval.json",
         table=report(CONTROL_DIR / "{policy}" / "eval.tsv", category="Control",
@@ -176,9 +223,10 @@ rule evaluate_policy:
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
         policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
-        flags=lambda wc: " ".join(
+        flags=lambda wc, input: " ".join(
             (["--release"] if CONTROL.policy == "release" else [])
             + (["--seen"] if EVAL_SEEN[wc.policy] else [])
+            + [f"--optimiser {p}" for p in input.optimiser]
         ),
     log:
         "logs/control/evaluate_policy/{policy}.log",

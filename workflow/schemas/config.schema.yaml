@@ -690,6 +690,16 @@ properties:
         type: string
         enum: [train, release]
         default: release
+      controller:
+        description: >
+          What executes the generated clips in the closed loop (rule execute_motions): the
+          control policy (policy, default), the trajectory optimiser (optimiser: offline, about
+          5 CPU s per clip-second at the default optimiser settings, so far slower than real
+          time; the closed loop then measures what an ideal model-based controller reaches), or
+          the open-loop replay (open_loop). The executions table and the run name it.
+        type: string
+        enum: [policy, optimiser, open_loop]
+        default: policy
       release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
         description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).
@@ -844,6 +854,27 @@ properties:
           max_shift_m: {description: "Largest centre-of-mass shift of one pass, m.", type: number, exclusiveMinimum: 0, default: 0.1}
           smoothing: {description: "Weight of the smoothness of the pelvis shift (second differences).", type: number, minimum: 0, default: 0.05}
           time_scales: {description: "Slow-down factors tried, smallest first, where torque or speed limits are exceeded.", type: array, items: {type: number, minimum: 1.0}, default: [1.25, 1.5, 2.0]}
+      optimiser:
+        description: "The trajectory optimiser (src/e2h/control/optimiser.py): receding-horizon sampling MPC (MPPI over mujoco.rollout) of the servo targets in the env's residual action space; the experts the policy is distilled from. Offline, slower than real time."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          horizon_s: {description: "Planning horizon, s.", type: number, exclusiveMinimum: 0, default: 0.8}
+          n_knots: {description: "Action knots over the horizon (linear interpolation between them).", type: integer, minimum: 2, default: 5}
+          samples: {description: "Rolled-out plans per iteration (the nominal included).", type: integer, minimum: 2, default: 16}
+          iterations: {description: "Sampling iterations per control step.", type: integer, minimum: 1, default: 1}
+          noise: {description: "Standard deviation of the knot perturbations, action units ([-1, 1]).", type: number, minimum: 0, default: 0.3}
+          temperature: {description: "MPPI temperature as a share of the samples' mean cost above the best.", type: number, exclusiveMinimum: 0, default: 0.3}
+          keypoint_weight: {description: "Cost of the world keypoint error (weighted mean squared distance, m^2).", type: number, minimum: 0, default: 100.0}
+          pelvis_weight: {description: "Weight of the pelvis keypoint relative to the others.", type: number, minimum: 0, default: 3.0}
+          orientation_weight: {description: "Cost of the root orientation error (1 - |<q, q_ref>|).", type: number, minimum: 0, default: 20.0}
+          joint_weight: {description: "Cost of the joint angle error (mean squared, rad^2).", type: number, minimum: 0, default: 1.0}
+          action_weight: {description: "Cost of the residual actions (mean squared).", type: number, minimum: 0, default: 0.05}
+          fall_penalty: {description: "Cost per step with the root below the fall height.", type: number, minimum: 0, default: 100.0}
+          terminal_weight: {description: "Factor on the last step's cost of the horizon.", type: number, minimum: 0, default: 3.0}
+          warm_start: {description: "First plan: the inverse-dynamics feed-forward of the reference (servo offsets that give the physics check's torques) or the reference itself.", type: string, enum: [inverse_dynamics, reference], default: inverse_dynamics}
+          clips: {description: "Which clips the DAG runs it on: none, the training clips of the control keywords (train), or those and the held-out evaluation clips (all: the eval table gets an optimiser row).", type: string, enum: [none, train, all], default: none}
       eval:
         type: object
         default: {}

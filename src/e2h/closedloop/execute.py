@@ -1,6 +1,9 @@
-"""Measuring the executions (``e2h closedloop execute``): every generated robot clip executed by
-the control policy in MuJoCo, and judged, as described in :mod:`e2h.closedloop.executions`; plus
-the generation latency the episodes add to an attempt."""
+"""Measuring the executions (``e2h closedloop execute``): every generated robot clip executed in
+MuJoCo by the controller ``control.controller`` names — the control policy (``policy``), the
+trajectory optimiser (``optimiser``: offline, slower than real time) or the open-loop replay
+(``open_loop``) — and judged, as described in :mod:`e2h.closedloop.executions`; plus the
+generation latency the episodes add to an attempt. The rows' ``policy`` column, the latency
+file and the run's metrics name the controller."""
 
 from __future__ import annotations
 
@@ -15,6 +18,7 @@ import torch
 
 from e2h.closedloop.executions import EXECUTION_COLUMNS, policy_assignment
 from e2h.control.env import TienKungEnv
+from e2h.control.experts import Diverged, optimise_reference
 from e2h.control.policy import load_policy
 from e2h.control.reference import load_references
 from e2h.control.settings import ControlSettings, derive_seed
@@ -80,7 +84,8 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                        policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
                        make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
                        judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
-                       robot_name: str) -> list[dict[str, Any]]:
+                       robot_name: str, optimise: Callable[[Any, int], tuple] | None = None
+                       ) -> list[dict[str, Any]]:
     """Execute every clip of every keyword ``rollouts`` times; one row per execution.
 
     Args:
@@ -90,6 +95,8 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         trained_on: motion keyword → whether that policy trained on the keyword.
         make_env: references → a TienKungEnv over them (randomisation as evaluation).
         load_refs: clip files → control references at the policy rate.
+        optimise: (reference, seed) → (qpos, fell): when given, the trajectory optimiser
+            executes every clip instead of a policy (``policy`` column ``optimiser``).
     """
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
@@ -98,7 +105,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
             rows.append(kinematic_row(path, ref, keyword, judge, robot_kinematics, out_dir,
                                       robot_name))
         env = make_env(refs)
-        model = policies[policy_of[keyword]]
+        model = policies.get(policy_of.get(keyword, ""))
 
         def act(obs, model=model):
             return model.predict(obs, deterministic=True)[0]
@@ -106,13 +113,16 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         try:
             for c_index, ref in enumerate(refs):
                 for r in range(int(rollouts)):
-                    qpos, fell = rollout_qpos(env, act, c_index,
-                                              seed + 10_000 * k_index + 100 * c_index + r)
+                    run_seed = seed + 10_000 * k_index + 100 * c_index + r
+                    if optimise is not None:
+                        qpos, fell = optimise(ref, run_seed)
+                    else:
+                        qpos, fell = rollout_qpos(env, act, c_index, run_seed)
                     path = out_dir / f"{ref.name}_r{r}.npz"
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
                     rows.append({
                         "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
-                        "policy": policy_of[keyword],
+                        "policy": "optimiser" if optimise is not None else policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
                         "clip_s": ref.duration, "file": path.name}
@@ -131,6 +141,30 @@ def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_di
             "policy": "", "policy_trained_on_keyword": False, "fell": False,
             "executed_s": ref.duration, "clip_s": ref.duration, "file": target.name
             } | verdict(judge, robot_kinematics, Path(path), keyword)
+
+
+CONTROLLERS = ("policy", "optimiser", "open_loop")
+
+
+class OpenLoop:
+    """The open-loop replay as a policy: residual action 0 (the clip's joints as targets)."""
+
+    def __init__(self, n_joints: int):
+        self.zeros = np.zeros(n_joints, np.float32)
+
+    def predict(self, obs, deterministic: bool = True):
+        return self.zeros, None
+
+
+def optimised_qpos(ref, spec: RobotSpec, control: ControlSettings, seed: int
+                   ) -> tuple[np.ndarray, bool]:
+    """qpos (T, nq) and fall of the trajectory optimiser's execution of ``ref`` (offline, slower
+    than real time; a diverged simulation counts as a fall at the first frame)."""
+    try:
+        result = optimise_reference(ref, spec, control, seed)
+    except Diverged:
+        return ref.qpos[:1].copy(), True
+    return result["qpos"], bool(result["fell"])
 
 
 def generation_latency(generator, keywords: Sequence[str], seed: int,
@@ -164,8 +198,12 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     Returns: the run's metrics (executions, seconds, fall and accepted rates, mean generation s).
     """
     torch.set_num_threads(1)
-    models = {name: load_policy(folder, spec, control.env, release)[0]
-              for name, folder in policy_dirs.items()}
+    controller = control.controller
+    if controller not in CONTROLLERS:
+        raise ValueError(f"control.controller: {controller!r} is not one of {CONTROLLERS}")
+    models = ({name: load_policy(folder, spec, control.env, release)[0]
+               for name, folder in policy_dirs.items()} if controller == "policy"
+              else {name: OpenLoop(spec.n_joints) for name in policy_dirs})
     words = {p: w for p, w in policy_words.items() if p in models}
     by_keyword: dict[str, list[Path]] = {}
     for path in clips:
@@ -184,20 +222,25 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
                                           randomize=randomize, random_start=False),
         load_refs=lambda paths: load_references(paths, sim, dt), judge=judge,
         robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
-        seed=derive_seed(seed, 23), robot_name=spec.name)
+        seed=derive_seed(seed, 23), robot_name=spec.name,
+        optimise=((lambda ref, s: optimised_qpos(ref, spec, control, s))
+                  if controller == "optimiser" else None))
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)
     write_tsv(table, EXECUTION_COLUMNS, rows)
     write_json(latency_path, {"generation_s": latency, "unit": "s per clip, LM + decoder, "
-                              "one thread, one sample timed per keyword"})
+                              "one thread, one sample timed per keyword",
+                              "controller": controller})
     accepted = [not r["fell"] and r["judged"] == r["keyword"] for r in rows]
     metrics = {"executions": float(len(rows)), "seconds": execute_s,
+               f"controller_{controller}": 1.0,
                "fall_rate": float(np.mean([r["fell"] for r in rows])),
                "accepted_rate": float(np.mean(accepted)),
                "generation_s_mean": float(np.mean(list(latency.values())))}
     for keyword in sorted(by_keyword):
         mine = [a for a, r in zip(accepted, rows, strict=True) if r["keyword"] == keyword]
         metrics[f"accepted.{keyword}"] = float(np.mean(mine))
-    log.info("executions: %s", {k: round(v, 3) for k, v in metrics.items()})
+    log.info("executions by the %s: %s", controller,
+             {k: round(v, 3) for k, v in metrics.items()})
     return metrics

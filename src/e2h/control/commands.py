@@ -1,6 +1,6 @@
-"""``e2h control check-references | repair-references | feasible-references | train | evaluate |
-release | render``. Each parses its arguments, builds the settings, calls one library function
-and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
+"""``e2h control check-references | repair-references | optimise | feasible-references | train |
+evaluate | release | render``. Each parses its arguments, builds the settings, calls one library
+function and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
 
 from __future__ import annotations
 
@@ -49,6 +49,16 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--table", required=True, type=Path, help="per-clip table (tsv)")
     p.set_defaults(func=run_repair_references)
 
+    p = subparsers.add_parser("optimise", help="execute reference clips with the trajectory "
+                              "optimiser (sampling MPC on the MuJoCo model): experts' "
+                              "trajectories and actions, the per-clip table")
+    add_config_argument(p)
+    p.add_argument("--clips", required=True, type=Path, nargs="+")
+    p.add_argument("--judge", type=Path, default=None, help="motion judge (judge.pt)")
+    p.add_argument("--out-dir", required=True, type=Path, help="one executed clip per input")
+    p.add_argument("--table", required=True, type=Path, help="per-clip table (tsv)")
+    p.set_defaults(func=run_optimise)
+
     p = subparsers.add_parser("feasible-references", help="execute robot clips with PD tracking "
                               "and an annealed root assist; keep the executed trajectories")
     add_config_argument(p)
@@ -82,6 +92,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seen", action="store_true", help="the clips were used in training")
     p.add_argument("--judge", type=Path, default=None, help="motion judge (results/motion/model/"
                    "judge.pt): is the executed motion judged as its keyword")
+    p.add_argument("--optimiser", type=Path, default=None, help="the optimiser's table of the "
+                   "same clips (optimiser_eval.json): its rows beside the others")
     p.add_argument("--out", required=True, type=Path, help="eval.json")
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
@@ -131,6 +143,21 @@ def run_repair_references(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_optimise(args: argparse.Namespace) -> int:
+    # heavy: the judge needs torch (evaluate's imports), which check-references never loads
+    from e2h.control.experts import optimise_references
+    from e2h.motion.generate import load_torch
+    from e2h.motion.judge import Judge
+
+    control, spec = _settings(args)
+    judge = Judge.from_state(load_torch(args.judge)) if args.judge else None
+    summary = optimise_references(args.clips, spec, control, int(args.config["seed"]), judge,
+                                  args.out_dir, args.table)
+    log_run(args.config, RunKey(stage="optimise"), params=as_dict(control.optimiser),
+            metrics=summary, artifacts=[args.table, args.table.with_suffix(".json")])
+    return 0
+
+
 def run_feasible_references(args: argparse.Namespace) -> int:
     control, spec = _settings(args)
     summary = feasible_references(args.clips, spec, control, args.out_dir, args.summary)
@@ -168,7 +195,8 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
     metrics, clips = evaluate_policy(
         args.name, args.clips, control, spec, int(args.config["seed"]),
         policy_dir=args.policy_dir, release=args.release, seen=args.seen,
-        judge_path=args.judge, out_json=args.out, out_table=args.table)
+        judge_path=args.judge, out_json=args.out, out_table=args.table,
+        optimiser=args.optimiser)
     log_run(args.config, RunKey(stage="evaluate_policy", extra=(("policy", args.name),)),
             params={"release": args.release, "seen": args.seen, "clips": ",".join(clips)},
             metrics=metrics, artifacts=[args.out, args.table])

@@ -5,7 +5,10 @@ runs to the clip's end or a fall; randomisation follows ``eval.randomize``. Cont
 
 * ``open_loop`` — the baseline to beat: the clip's joint angles as the position servos' targets
   (the residual env with a = 0), no policy and no root assist;
-* ``policy`` — a trained SB3 PPO policy (deterministic actions).
+* ``policy`` — a trained SB3 PPO policy (deterministic actions);
+* ``optimiser`` — when its table is given: the trajectory optimiser's executions of the same
+  clips (:mod:`e2h.control.experts`, one deterministic run per clip, randomisation off, offline
+  and slower than real time), read from that table, not simulated again.
 
 Per episode: fall, survival time, joint RMSE (rad), keypoint error (cm, world positions, and
 relative to the root), the keypoint dynamic-time-warping distance (cm per aligned frame, so a
@@ -24,6 +27,7 @@ keyword. :func:`evaluate_policy` is the ``e2h control evaluate`` action: load, e
 from __future__ import annotations
 
 import dataclasses
+import json
 import logging
 import time
 from collections.abc import Callable, Mapping, Sequence
@@ -38,6 +42,7 @@ from e2h.control.policy import load_policy
 from e2h.control.reference import Reference, load_references
 from e2h.control.settings import ControlSettings, derive_seed
 from e2h.control.tables import write_tsv
+from e2h.errors import E2HInputError
 from e2h.io_utils import write_json
 from e2h.motion.generate import load_torch
 from e2h.motion.judge import FPS, MIN_FRAMES, Judge
@@ -179,13 +184,15 @@ def evaluate(references: Sequence[Reference], settings: ControlSettings, spec: R
 
 
 def per_keyword(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
-    """Mean of each metric per (controller, keyword), plus an ``all`` row per controller."""
+    """Mean of each metric per (controller, keyword), plus an ``all`` row per controller (the
+    controllers in the order the rows first name them)."""
     out = []
-    for controller in sorted({r["controller"] for r in rows}, key=lambda c: c != "open_loop"):
+    for controller in dict.fromkeys(r["controller"] for r in rows):
         mine = [r for r in rows if r["controller"] == controller]
         for keyword in sorted({r["keyword"] for r in mine}) + ["all"]:
             sel = [r for r in mine if keyword == "all" or r["keyword"] == keyword]
-            row = {"controller": controller, "keyword": keyword, "episodes": len(sel)}
+            row = {"controller": controller, "keyword": keyword, "episodes": len(sel),
+                   "randomized": all(r.get("randomized", True) for r in sel)}
             for m in METRICS:
                 values = np.array([r[m] for r in sel], float)
                 row["fall_rate" if m == "fall" else m] = (float(np.nanmean(values))
@@ -195,17 +202,45 @@ def per_keyword(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
     return out
 
 
-TABLE_COLUMNS = ("controller", "keyword", "episodes", "fall_rate", "survival_s",
+TABLE_COLUMNS = ("controller", "keyword", "episodes", "randomized", "fall_rate", "survival_s",
                  "joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm", "action_rate",
                  "peak_torque_ratio", "disc_score", "judged", "judge_prob", "ref_judged")
 
 METRIC_KEYS = ("fall_rate", "kp_err_cm", "kp_dtw_cm", "joint_err_rad", "survival_s", "judged")
 
 
+def optimiser_rows(path: Path, clips: Sequence[str]) -> list[dict[str, Any]]:
+    """Episode rows (controller ``optimiser``) of the optimiser's per-clip table
+    (``optimiser_eval.json`` of :mod:`e2h.control.experts`) for ``clips``: one deterministic
+    execution each, without randomisation; a failed run counts as a fall."""
+    try:
+        table = json.loads(Path(path).read_text())
+    except (OSError, json.JSONDecodeError) as err:
+        raise E2HInputError(path, "<file>", f"not a readable optimiser table ({err})") from None
+    if "clips" not in table:
+        raise E2HInputError(path, "clips", "missing")
+    rows = []
+    for row in table["clips"]:
+        if row["clip"] not in clips:
+            continue
+        ok = row.get("status") == "ok"
+        out = {"controller": "optimiser", "episode": 0, "clip": row["clip"],
+               "keyword": row["keyword"], "fall": float(bool(row.get("fell", True))),
+               "survival_s": float(row.get("survival_s", 0.0)) if ok else 0.0,
+               "clip_s": row.get("clip_s"), "randomized": False}
+        for key in ("joint_err_rad", "kp_err_cm", "kp_err_local_cm", "kp_dtw_cm",
+                    "action_rate", "peak_torque_ratio", "disc_score", "judged", "judge_prob",
+                    "ref_judged"):
+            value = row.get(key) if ok else None
+            out[key] = float(value) if isinstance(value, (int, float)) else float("nan")
+        rows.append(out)
+    return rows
+
+
 def evaluate_policy(name: str, clips: Sequence[Path], settings: ControlSettings,
                     spec: RobotSpec, seed: int, *, policy_dir: Path | None, release: bool,
-                    seen: bool, judge_path: Path | None, out_json: Path, out_table: Path
-                    ) -> tuple[dict[str, float], list[str]]:
+                    seen: bool, judge_path: Path | None, out_json: Path, out_table: Path,
+                    optimiser: Path | None = None) -> tuple[dict[str, float], list[str]]:
     """Evaluate the open-loop baseline and (when ``policy_dir`` is given) the policy on
     ``clips``; write ``eval.json`` (table, every episode) and ``eval.tsv`` (per keyword).
 
@@ -224,6 +259,12 @@ def evaluate_policy(name: str, clips: Sequence[Path], settings: ControlSettings,
     rows = evaluate(refs, settings, spec, policy=model, disc=disc,
                     episodes=int(settings.eval.episodes), seed=derive_seed(seed, 13),
                     randomize=bool(settings.eval.randomize), judge=judge)
+    for row in rows:
+        row["randomized"] = bool(settings.eval.randomize)
+    if optimiser is not None:          # beside the replay baseline, before the policy
+        first_policy = next((i for i, r in enumerate(rows) if r["controller"] != "open_loop"),
+                            len(rows))
+        rows[first_policy:first_policy] = optimiser_rows(optimiser, [r.name for r in refs])
     table = per_keyword(rows)
     for row in table:
         row["clips"] = "seen" if seen else "held-out"

@@ -160,6 +160,30 @@ class RepairSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
+class OptimiserSettings:
+    """``control.optimiser``: the sampling MPC teacher (:mod:`.optimiser`): horizon (s), knots,
+    samples and iterations per control step, noise (action units), MPPI temperature, the cost
+    weights, the warm start (``inverse_dynamics`` | ``reference``) and which clips it runs on in
+    the DAG (``none`` | ``train`` | ``all``: the training clips, or those and the held-out)."""
+
+    horizon_s: float = 0.8
+    n_knots: int = 5
+    samples: int = 16
+    iterations: int = 1
+    noise: float = 0.3
+    temperature: float = 0.3
+    keypoint_weight: float = 100.0
+    pelvis_weight: float = 3.0
+    orientation_weight: float = 20.0
+    joint_weight: float = 1.0
+    action_weight: float = 0.05
+    fall_penalty: float = 100.0
+    terminal_weight: float = 3.0
+    warm_start: str = "inverse_dynamics"
+    clips: str = "none"
+
+
+@dataclass(frozen=True, kw_only=True)
 class EvalSettings:
     """``control.eval``: episodes per clip and controller, randomisation on or off."""
 
@@ -183,6 +207,7 @@ class ControlSettings:
     """``control``: which policies run on which clips, and every part of their training."""
 
     policy: str = "release"
+    controller: str = "policy"
     release_dir: str | None = None
     keywords: tuple[str, ...] | None = None
     per_keyword: bool = False
@@ -196,6 +221,7 @@ class ControlSettings:
     feasibility: FeasibilitySettings = field(default_factory=FeasibilitySettings)
     physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
     repair: RepairSettings = field(default_factory=RepairSettings)
+    optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
     eval: EvalSettings = field(default_factory=EvalSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
 
