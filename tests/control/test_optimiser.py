@@ -4,6 +4,7 @@ failed row and the next clip still runs, and the eval table puts its rows beside
 
 from __future__ import annotations
 
+import contextlib
 import dataclasses
 import json
 
@@ -33,9 +34,10 @@ def optimised(tmp_path_factory, clip_writer):
     bad = dataclasses.replace(bad, qvel=qvel, name="broken_00")
     bad.save(root / "broken_00.npz")
     settings = ControlSettings(optimiser=SMALL)
-    summary = optimise_references([root / "broken_00.npz", wave], tienkung_lite(), settings,
-                                  seed=3, judge=None, out_dir=root / "out",
-                                  table=root / "optimiser.tsv")
+    with contextlib.chdir(root):            # MuJoCo logs the instability to MUJOCO_LOG.TXT here
+        summary = optimise_references([root / "broken_00.npz", wave], tienkung_lite(),
+                                      settings, seed=3, judge=None, out_dir=root / "out",
+                                      table=root / "optimiser.tsv")
     return root, wave, settings, summary
 
 
