@@ -32,6 +32,11 @@ POLICY_SOURCE = (
     if CONTROL.policy == "release"
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
+if CONTROL.policy == "distill" and "train" not in OPTIMISER_SPLITS:
+    raise WorkflowError(
+        "config key control.policy: distill needs the optimiser's executions of the training "
+        "clips (control.optimiser.clips: train or all)"
+    )
 
 _empty = sorted(p for p, clips in TRAIN_CLIPS.items() if not clips)
 if _empty:
@@ -204,6 +209,46 @@ if CONTROL.policy == "train":
         shell:
             "e2h control train --config-json {params.cfg} --name {wildcards.policy}"
             " --clips {input.clips} --expert {input.expert} --out-dir {params.out_dir}"
+            " > {log} 2>&1"
+
+
+if CONTROL.policy == "distill":
+
+    rule distill_policy:
+        input:
+            clips=lambda wc: [CONTROL_DIR / "references" / f"{c}.npz" for c in TRAIN_CLIPS[wc.policy]],
+            experts=CONTROL_DIR / "optimiser" / "train",
+            table=CONTROL_DIR / "optimiser_train.json",
+        output:
+            policy=CONTROL_DIR / "{policy}" / "policy.zip",
+            disc=CONTROL_DIR / "{policy}" / "discriminator.pt",
+            train=CONTROL_DIR / "{policy}" / "train.json",
+        params:
+            cfg=stage_config("vocabulary", "robot", "control"),
+            out_dir=lambda wc: CONTROL_DIR / wc.policy,
+            experts=lambda wc: [
+                CONTROL_DIR / "optimiser" / "train" / f"{c}.npz" for c in TRAIN_CLIPS[wc.policy]
+            ],
+        log:
+            "logs/control/distill_policy/{policy}.log",
+        benchmark:
+            "benchmarks/control/distill_policy/{policy}.tsv"
+        threads: 1
+        resources:
+            mem_mb=2000,
+            # DAgger: one optimiser step (~0.1 CPU s) per labelled state; then PPO at ~400 steps/s
+            runtime=lambda wc: _minutes(
+                10 + CONTROL.distill.dagger_rounds * CONTROL.distill.dagger_episodes * 3
+                * CONTROL.distill.dagger_max_s / CONTROL.env.policy_dt * 0.1 / 60
+                * len(TRAIN_CLIPS[wc.policy]),
+                1 / (400 * 60),
+                CONTROL.distill.finetune_timesteps,
+            ),
+        conda:
+            "../../envs/control.yaml"
+        shell:
+            "e2h control distill --config-json {params.cfg} --name {wildcards.policy}"
+            " --clips {input.clips} --experts {params.experts} --out-dir {params.out_dir}"
             " > {log} 2>&1"
 
 

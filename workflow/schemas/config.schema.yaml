@@ -686,9 +686,12 @@ properties:
           release (default) → the DAG re-evaluates and renders the release checkpoints in
           release_dir/{policy}/ (policy.zip + obs_norm.npz + manifest.json, trained by the `full`
           preset), refused when their robot or observation spec does not match this config;
-          train → it trains the policies itself (rule train_policy, the preset's budget).
+          train → it trains the policies itself with PPO + AMP from scratch (rule train_policy,
+          the preset's budget); distill → it distils them from the trajectory optimiser
+          (rule distill_policy: behaviour cloning, DAgger, PPO + AMP fine-tuning, control.distill;
+          needs the optimiser on the training clips, control.optimiser.clips train or all).
         type: string
-        enum: [train, release]
+        enum: [train, distill, release]
         default: release
       controller:
         description: >
@@ -875,6 +878,26 @@ properties:
           terminal_weight: {description: "Factor on the last step's cost of the horizon.", type: number, minimum: 0, default: 3.0}
           warm_start: {description: "First plan: the inverse-dynamics feed-forward of the reference (servo offsets that give the physics check's torques) or the reference itself.", type: string, enum: [inverse_dynamics, reference], default: inverse_dynamics}
           clips: {description: "Which clips the DAG runs it on: none, the training clips of the control keywords (train), or those and the held-out evaluation clips (all: the eval table gets an optimiser row).", type: string, enum: [none, train, all], default: none}
+      distill:
+        description: "The distilled policy (src/e2h/control/distill.py, control.policy: distill): behaviour cloning on the optimiser's state-action data, DAgger with the optimiser as teacher, PPO (+ AMP) fine-tuning."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          bc_epochs: {description: "Behaviour-cloning epochs on the optimiser's executions.", type: integer, minimum: 0, default: 30}
+          bc_lr: {description: "Adam learning rate of behaviour cloning (and of the DAgger refits).", type: number, exclusiveMinimum: 0, default: 1.0e-3}
+          bc_batch: {description: "Minibatch size of behaviour cloning.", type: integer, minimum: 1, default: 256}
+          dagger_rounds: {description: "DAgger rounds (student episodes labelled by the optimiser, then a refit).", type: integer, minimum: 0, default: 3}
+          dagger_episodes: {description: "Student episodes per training clip and round (more where the student fell, fail_weight).", type: integer, minimum: 1, default: 2}
+          dagger_epochs: {description: "Refit epochs after each DAgger round (on all data so far).", type: integer, minimum: 0, default: 10}
+          dagger_beta: {description: "In round i the teacher's action is executed with probability dagger_beta^(i+1), else the student's.", type: number, minimum: 0, maximum: 1, default: 0.5}
+          dagger_max_s: {description: "Longest DAgger episode, s (from a random frame).", type: number, exclusiveMinimum: 0, default: 1.5}
+          fail_weight: {description: "A clip's weight in the next round and in fine-tuning is 1 + fail_weight x the student's fall rate on it.", type: number, minimum: 0, default: 2.0}
+          max_tilt_deg: {description: "Early termination of the training envs (DAgger, fine-tuning): root tilt from the reference orientation, degrees (evaluation keeps control.env's).", type: number, exclusiveMinimum: 0, default: 40.0}
+          max_root_error_m: {description: "Early termination of the training envs: root (anchor) position error from the reference, m.", type: number, exclusiveMinimum: 0, default: 0.3}
+          log_std_init: {description: "Log standard deviation of the policy's actions when fine-tuning starts (the distilled student is close already).", type: number, default: -2.0}
+          finetune_timesteps: {description: "PPO (+ AMP) fine-tuning environment steps (control.ppo's other settings).", type: integer, minimum: 0, default: 20000}
+          finetune_lr: {description: "PPO learning rate of the fine-tuning.", type: number, exclusiveMinimum: 0, default: 1.0e-4}
       eval:
         type: object
         default: {}

@@ -1,6 +1,7 @@
 """``e2h control check-references | repair-references | optimise | feasible-references | train |
-evaluate | release | render``. Each parses its arguments, builds the settings, calls one library
-function and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
+distill | evaluate | release | render``. Each parses its arguments, builds the settings, calls
+one library function and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs
+none)."""
 
 from __future__ import annotations
 
@@ -78,6 +79,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--resume", action="store_true", help="continue from out-dir/checkpoint/ "
                    "(as control.ppo.resume: true)")
     p.set_defaults(func=run_train_policy)
+
+    p = subparsers.add_parser("distill", help="distil a policy from the optimiser: behaviour "
+                              "cloning, DAgger with the optimiser as teacher, PPO + AMP "
+                              "fine-tuning")
+    add_config_argument(p)
+    p.add_argument("--name", required=True)
+    p.add_argument("--clips", required=True, type=Path, nargs="+", help="training references")
+    p.add_argument("--experts", required=True, type=Path, nargs="+",
+                   help="the optimiser's executions of them (state-action data, AMP experts)")
+    p.add_argument("--out-dir", required=True, type=Path)
+    p.set_defaults(func=run_distill_policy)
 
     p = subparsers.add_parser("evaluate", help="eval table per keyword: policy vs the "
                               "open-loop replay baseline")
@@ -183,6 +195,22 @@ def run_train_policy(args: argparse.Namespace) -> int:
     params, metrics, history = training_log(summary)
     log_run(args.config, RunKey(stage="train_policy", extra=(("policy", args.name),)),
             params=params, metrics=metrics, metric_history=history,
+            artifacts=[args.out_dir / "train.json"])
+    return 0
+
+
+def run_distill_policy(args: argparse.Namespace) -> int:
+    # heavy: torch + stable_baselines3 (see run_train_policy)
+    from e2h.control.distill import distill_log, distill_policy
+    from e2h.control.train import training_log
+
+    control, spec = _settings(args)
+    summary = distill_policy(control, spec, int(args.config["seed"]), args.clips, args.experts,
+                             args.out_dir)
+    params, metrics, history = training_log(summary)
+    log_run(args.config, RunKey(stage="distill_policy", extra=(("policy", args.name),)),
+            params=params | {f"distill.{k}": v for k, v in as_dict(control.distill).items()},
+            metrics=metrics | distill_log(summary), metric_history=history,
             artifacts=[args.out_dir / "train.json"])
     return 0
 

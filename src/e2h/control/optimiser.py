@@ -77,6 +77,8 @@ class Planner:
 
     def __init__(self, env: TienKungEnv, settings: OptimiserSettings, seed: int,
                  feedforward: np.ndarray | None = None):
+        """Plan for ``env`` from its current reference and step (``env.ref``, ``env.t``: call
+        after ``reset``); ``feedforward`` (T, n): the warm start per reference frame."""
         self.env = env
         self.cfg = settings
         self.robot = env.robot
@@ -92,7 +94,7 @@ class Planner:
         self.ref_kp = ref.keypoints                                      # (T, K, 3)
         self.feedforward = (np.zeros((ref.n_frames, self.n)) if feedforward is None
                             else np.clip(feedforward, -1.0, 1.0))
-        self.plan_knots = self._knots_from(self.feedforward, 0)
+        self.plan_knots = self._knots_from(self.feedforward, env.t)
         self.nstate = mujoco.mj_stateSize(self.model, STATE)
         self._state = np.empty(self.nstate)
         self.kp_w = np.ones(len(self.robot.keypoint_sites))

@@ -184,6 +184,27 @@ class OptimiserSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
+class DistillSettings:
+    """``control.distill``: behaviour cloning, DAgger with the optimiser as teacher, PPO (+ AMP)
+    fine-tuning (:mod:`.distill`; with ``control.policy: distill``)."""
+
+    bc_epochs: int = 30
+    bc_lr: float = 1.0e-3
+    bc_batch: int = 256
+    dagger_rounds: int = 3
+    dagger_episodes: int = 2
+    dagger_epochs: int = 10
+    dagger_beta: float = 0.5
+    dagger_max_s: float = 1.5
+    fail_weight: float = 2.0
+    max_tilt_deg: float = 40.0
+    max_root_error_m: float = 0.3
+    log_std_init: float = -2.0
+    finetune_timesteps: int = 20000
+    finetune_lr: float = 1.0e-4
+
+
+@dataclass(frozen=True, kw_only=True)
 class EvalSettings:
     """``control.eval``: episodes per clip and controller, randomisation on or off."""
 
@@ -222,6 +243,7 @@ class ControlSettings:
     physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
     repair: RepairSettings = field(default_factory=RepairSettings)
     optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
+    distill: DistillSettings = field(default_factory=DistillSettings)
     eval: EvalSettings = field(default_factory=EvalSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
 

@@ -45,13 +45,15 @@ from e2h.settings import as_dict
 
 def make_vec_env(references: Sequence[Reference], settings: ControlSettings, spec: RobotSpec,
                  n_envs: int, seed: int, kind: str = "dummy",
-                 randomize: bool | None = None) -> VecEnv:
+                 randomize: bool | None = None,
+                 clip_weights: Sequence[float] | None = None) -> VecEnv:
     """``n_envs`` Monitor-wrapped envs over ``references`` (env ``rank`` seeded ``seed + rank``),
-    in one process (``dummy``) or one process each (``subproc``)."""
+    in one process (``dummy``) or one process each (``subproc``); ``clip_weights``: how often
+    each reference starts an episode (None: uniformly)."""
     def factory(rank: int):
         def make():
             env = TienKungEnv(references=references, settings=settings, spec=spec,
-                              randomize=randomize)
+                              randomize=randomize, clip_weights=clip_weights)
             env.reset(seed=seed + rank)
             env.action_space.seed(seed + rank)
             return Monitor(env, info_keywords=("fell",))
@@ -164,14 +166,15 @@ def _write_policy(folder: Path, model, venv: VecEnv, use_amp: bool) -> None:
 def train_policy(settings: ControlSettings, spec: RobotSpec, seed: int,
                  clip_paths: Sequence[Path | str], expert_paths: Sequence[Path | str],
                  out_dir: Path | str, *, total_timesteps: int | None = None,
-                 resume_from: Path | str | None = None, salt: int = 0) -> dict[str, Any]:
+                 resume_from: Path | str | None = None, salt: int = 0,
+                 clip_weights: Sequence[float] | None = None) -> dict[str, Any]:
     """Train (or continue) a policy; returns the ``train.json`` summary.
 
     ``seed`` is the config's root seed (the run's seed derives from it and ``salt``);
     ``total_timesteps`` counts environment steps of the whole run, earlier runs resumed from
     included (None: ``ppo.total_timesteps``); ``resume_from`` is a folder holding ``policy.zip``
     (and ``obs_norm.npz``, ``discriminator.pt``, ``curve.json`` when the run wrote them), ignored
-    when absent."""
+    when absent; ``clip_weights``: episode-start weights of the clips (None: uniform)."""
     torch.set_num_threads(1)
     env_cfg = settings.env
     ppo = settings.ppo
@@ -191,7 +194,7 @@ def train_policy(settings: ControlSettings, spec: RobotSpec, seed: int,
             experts, expert_source = references, "kinematic (no feasible frames)"
         expert = expert_pairs(experts)
     venv = make_vec_env(references, settings, spec, int(ppo.n_envs), seed,
-                        kind=str(ppo.vec_env))
+                        kind=str(ppo.vec_env), clip_weights=clip_weights)
     if ppo.normalize_obs:
         venv = VecNormalize(venv, norm_obs=True, norm_reward=False, clip_obs=OBS_CLIP,
                             gamma=float(ppo.gamma))
@@ -216,7 +219,7 @@ def train_policy(settings: ControlSettings, spec: RobotSpec, seed: int,
             rows = done["curve"]
             model.num_timesteps = int(done["timesteps"])
             wall_before = float(done["wall_s"])
-    steps = int(total_timesteps or ppo.total_timesteps)
+    steps = int(ppo.total_timesteps if total_timesteps is None else total_timesteps)
     steps_before = int(model.num_timesteps)
     checkpoint_dir = out_dir / "checkpoint"
     wall_budget = ppo.max_wall_s
