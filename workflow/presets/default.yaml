@@ -42,9 +42,11 @@ decoder:
   conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
 # Control: one policy for the 6-word subset, trained on variation 00 and evaluated on 01 (clips it
-# never saw); all control rules together within ~5 min on 2 cores, so the policy is short-trained
-# (it does not reach the issue's targets: see the eval table; `paper` is the real budget).
+# never saw); the DAG re-evaluates the committed release (distilled in the `full` preset). The
+# trajectory optimiser runs on the six training references (about 5 CPU s per clip-second, ~90
+# CPU s in all: docs/control.md); `control.policy: train` would PPO-train a short policy here.
 control:
+  optimiser: {clips: train}
   ppo: {total_timesteps: 30000, n_envs: 2, n_steps: 512, batch_size: 256, n_epochs: 5}
   eval: {episodes: 2, randomize: true}
 # Closed loop: 10 episodes per intent (60 / 240 per subject, strategy and decoder for 6 / 24

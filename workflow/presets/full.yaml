@@ -43,12 +43,17 @@ decoder:
   decoders: [conformer, eegnet, csp, fbcsp, wavelet_lda, chance]
   conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
-# Control: the `full` budget -- PPO+AMP for at most 70 min of wall time in ONE process on this
-# 2-core machine (stopped by max_wall_s, or at total_timesteps, whichever comes first; sized from
-# the measured training rate, see README), randomisation on while training, observation
-# normalisation, a checkpoint every 100k steps under results/control/{policy}/checkpoint/
-# (`--config control='{ppo: {resume: true}}'` continues from it), 10 eval episodes per clip.
+# Control: the `full` budget -- the policy distilled from the trajectory optimiser (run on the
+# training references and, for the eval table, on the held-out clips): behaviour cloning, DAgger
+# (3 rounds, the optimiser labelling the student's states), then PPO+AMP fine-tuning for at most
+# max_wall_s of wall time in ONE process on this 2-core machine (or finetune_timesteps, whichever
+# comes first), randomisation on while fine-tuning, a checkpoint every 100k steps under
+# results/control/{policy}/checkpoint/, 10 eval episodes per clip. This is the preset the release
+# in resources/policies/ is distilled with (docs/control.md).
 control:
+  policy: distill
+  optimiser: {clips: all}
+  distill: {finetune_timesteps: 1000000, dagger_rounds: 3, dagger_episodes: 3}
   randomization: {enabled: true}
   ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
         learning_rate: 2.0e-4, gamma: 0.97, checkpoint_every: 100000, max_wall_s: 4200}

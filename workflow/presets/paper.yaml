@@ -44,6 +44,7 @@ decoder:
 # (resumable with `e2h control train --resume`), randomisation on, 10 eval episodes.
 control:
   policy: train
+  optimiser: {clips: all}
   randomization: {enabled: true}
   ppo: {total_timesteps: 3000000, n_envs: 4, n_steps: 1024, batch_size: 1024, n_epochs: 5,
         learning_rate: 2.0e-4, gamma: 0.97}

@@ -37,9 +37,12 @@ decoder:
   fbcsp: {bands: [[4.0, 8.0], [8.0, 13.0], [13.0, 30.0]], n_components: 4}
   train: {lr: 1.0e-3, warmup_steps: 10, final_lr: 1.0e-5, batch_size: 32, epochs: 20, patience: 5}
 # Control: seconds per rule (tests the path, trains nothing useful): 2 short PPO+AMP rollouts,
-# 2 feasibility passes, 1 eval episode per clip without randomisation, 1 s renders.
+# 2 feasibility passes, a 4-sample optimiser on the training clips, 1 eval episode per clip
+# without randomisation, 1 s renders.
 control:
   ppo: {total_timesteps: 512, n_envs: 2, n_steps: 128, batch_size: 128, n_epochs: 1, net_arch: [64, 64]}
+  optimiser: {clips: train, horizon_s: 0.2, n_knots: 2, samples: 4}
+  distill: {bc_epochs: 2, dagger_rounds: 1, dagger_episodes: 1, dagger_epochs: 1, dagger_max_s: 0.2, finetune_timesteps: 256}
   amp: {hidden: [64, 64], batch_size: 128, epochs: 1}
   feasibility: {passes: 2}
   eval: {episodes: 1, randomize: false}

@@ -874,6 +874,7 @@ properties:
           orientation_weight: {description: "Cost of the root orientation error (1 - |<q, q_ref>|).", type: number, minimum: 0, default: 20.0}
           joint_weight: {description: "Cost of the joint angle error (mean squared, rad^2).", type: number, minimum: 0, default: 1.0}
           action_weight: {description: "Cost of the residual actions (mean squared).", type: number, minimum: 0, default: 0.05}
+          action_rate_weight: {description: "Cost of the change of the residual actions from step to step (mean squared, from the last executed action on): smooth experts.", type: number, minimum: 0, default: 1.0}
           fall_penalty: {description: "Cost per step with the root below the fall height.", type: number, minimum: 0, default: 100.0}
           terminal_weight: {description: "Factor on the last step's cost of the horizon.", type: number, minimum: 0, default: 3.0}
           warm_start: {description: "First plan: the inverse-dynamics feed-forward of the reference (servo offsets that give the physics check's torques) or the reference itself.", type: string, enum: [inverse_dynamics, reference], default: inverse_dynamics}

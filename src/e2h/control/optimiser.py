@@ -21,8 +21,11 @@ steps, as the env holds it). ``samples − 1`` perturbed plans (Gaussian, ``nois
 clipped to [−1, 1]) and the nominal are rolled out from the current state; their costs give the
 MPPI average ``Σ wᵢ Uᵢ`` with ``wᵢ ∝ exp(−(Jᵢ − J_min) / (temperature · (J_mean − J_min)))``,
 kept only if it rolls out better than the best sample (else the best sample is kept:
-predictive sampling). ``iterations`` times, then the first control step is executed and the
-plan shifted. **Warm start**: the first plan is the inverse-dynamics feed-forward of the
+predictive sampling); ``iterations`` times, then the first control step is executed and the
+plan shifted. An action-rate cost (``action_rate_weight``, from the last executed action on)
+damps the step-to-step noise of a sampling planner's choices (measured: it lowers the executed
+action rate only a little; smaller ``noise`` lowers it more). **Warm start**: the first plan
+is the inverse-dynamics feed-forward of the
 reference (:mod:`e2h.control.physics_check`: the joint torques it needs, as the servo offset
 ``(τ + k_v q̇) / k_p``, in action units) or zero (the reference itself), ``warm_start``.
 
@@ -95,6 +98,7 @@ class Planner:
         self.feedforward = (np.zeros((ref.n_frames, self.n)) if feedforward is None
                             else np.clip(feedforward, -1.0, 1.0))
         self.plan_knots = self._knots_from(self.feedforward, env.t)
+        self.last_action = self.plan_knots[0].copy()      # the action before the first step
         self.nstate = mujoco.mj_stateSize(self.model, STATE)
         self._state = np.empty(self.nstate)
         self.kp_w = np.ones(len(self.robot.keypoint_sites))
@@ -143,9 +147,14 @@ class Planner:
         height = qs[..., 2]
         low = np.minimum(float(self.env.env_settings.fall_height_m), self.rows.root[idx, 2] - 0.25)
         fallen = (height < low[None]).astype(float)
+        previous = np.concatenate([np.broadcast_to(self.last_action, (len(actions), 1,
+                                                                     self.n)),
+                                   actions[:, :-1]], axis=1)
+        rate = ((actions - previous) ** 2).mean(-1)
         per_step = (cfg.keypoint_weight * kp_err + cfg.orientation_weight * rot_err
                     + cfg.joint_weight * q_err + cfg.fall_penalty * fallen
-                    + cfg.action_weight * (actions ** 2).mean(-1))
+                    + cfg.action_weight * (actions ** 2).mean(-1)
+                    + cfg.action_rate_weight * rate)
         per_step[:, -1] *= float(cfg.terminal_weight)
         return per_step.sum(axis=1)
 
@@ -181,6 +190,7 @@ class Planner:
             else:
                 nominal, best_cost = candidates[best], float(costs[best])
         action = self._expand(nominal)[0].copy()
+        self.last_action = action
         # shift: the plan continues from the next step (the last knot held)
         per_step = self._expand(nominal)
         per_step = np.concatenate([per_step[1:], per_step[-1:]])

@@ -177,6 +177,7 @@ class OptimiserSettings:
     orientation_weight: float = 20.0
     joint_weight: float = 1.0
     action_weight: float = 0.05
+    action_rate_weight: float = 1.0
     fall_penalty: float = 100.0
     terminal_weight: float = 3.0
     warm_start: str = "inverse_dynamics"
