@@ -95,9 +95,10 @@ def optimise_reference(ref: Reference, spec: RobotSpec, settings: ControlSetting
     start = time.process_time()
     while True:
         action, stats = planner.plan()
+        action = action.astype(np.float32)        # executed as stored: replays are exact
         steps += stats.steps
         observations.append(obs)
-        actions.append(action.astype(np.float32))
+        actions.append(action)
         obs, _, terminated, truncated, _ = env.step(action)
         bad = [w.name for w in UNSTABLE if env.data.warning[w].number > 0]
         if bad or not np.isfinite(env.data.qpos).all():
