@@ -43,7 +43,7 @@ decoder:
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
 # Control: one policy for the 6-word subset, trained on variation 00 and evaluated on 01 (clips it
 # never saw); the DAG re-evaluates the committed release (distilled in the `full` preset). The
-# trajectory optimiser runs on the six training references (about 5 CPU s per clip-second, ~90
+# trajectory optimiser runs on the six training references (about 4.5 CPU s per clip-second, 70
 # CPU s in all: docs/control.md); `control.policy: train` would PPO-train a short policy here.
 control:
   optimiser: {clips: train}
