@@ -55,7 +55,7 @@ def test_the_controller_executes_the_way_back_and_it_is_timed(robot):
                           ReturnStanceSettings(), make_env)
     zero = np.zeros(robot.spec.n_joints, np.float32)
     start = bent_pose(robot, 0.3)
-    done = stance.executed(lambda obs: zero, start, seed=0)   # servo targets = the reference
+    done = stance.executed(stance.with_policy(lambda obs: zero), start, seed=0)  # targets = ref
     kinematic = stance.kinematic(start)
     assert not done["return_fell"]
     assert done["return_s"] == pytest.approx(kinematic["return_s"], abs=0.05)

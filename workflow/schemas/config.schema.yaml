@@ -676,7 +676,7 @@ properties:
   control:
     description: >
       Whole-body control (src/e2h/control): the Tien Kung MuJoCo env, rewards, AMP on SB3 PPO,
-      dynamically feasible references, the pinocchio physics check, evaluation and rendering.
+      dynamically feasible references, the physics check (contact-wrench QP), evaluation and rendering.
     type: object
     default: {}
     additionalProperties: false
@@ -686,10 +686,23 @@ properties:
           release (default) → the DAG re-evaluates and renders the release checkpoints in
           release_dir/{policy}/ (policy.zip + obs_norm.npz + manifest.json, trained by the `full`
           preset), refused when their robot or observation spec does not match this config;
-          train → it trains the policies itself (rule train_policy, the preset's budget).
+          train → it trains the policies itself with PPO + AMP from scratch (rule train_policy,
+          the preset's budget); distill → it distils them from the trajectory optimiser
+          (rule distill_policy: behaviour cloning, DAgger, PPO + AMP fine-tuning, control.distill;
+          needs the optimiser on the training clips, control.optimiser.clips train or all).
         type: string
-        enum: [train, release]
+        enum: [train, distill, release]
         default: release
+      controller:
+        description: >
+          What executes the generated clips in the closed loop (rule execute_motions): the
+          control policy (policy, default), the trajectory optimiser (optimiser: offline, about
+          5 CPU s per clip-second at the default optimiser settings, so far slower than real
+          time; the closed loop then measures what an ideal model-based controller reaches), or
+          the open-loop replay (open_loop). The executions table and the run name it.
+        type: string
+        enum: [policy, optimiser, open_loop]
+        default: policy
       release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
         description: Motion keywords the policies execute; null → the motions of vocabulary.subset6 (vocabulary.motion).
@@ -821,7 +834,71 @@ properties:
         default: {}
         additionalProperties: false
         properties:
-          friction: {description: "Friction coefficient of the contact-cone check.", type: number, exclusiveMinimum: 0, default: 1.0}
+          friction: {description: "Friction coefficient of the contact QP's friction pyramids (the MJCF's feet have 1.2; lower is conservative).", type: number, exclusiveMinimum: 0, default: 1.0}
+          window_s: {description: "Span of the Savitzky-Golay fit the velocities and accelerations come from, s (at least polyorder + 2 frames at the clip's rate).", type: number, exclusiveMinimum: 0, default: 0.15}
+          polyorder: {description: "Polynomial order of that fit.", type: integer, minimum: 2, maximum: 6, default: 3}
+          max_torque_ratio: {description: "A feasible clip's largest |joint torque| / effort limit.", type: number, exclusiveMinimum: 0, default: 1.0}
+          max_velocity_ratio: {description: "A feasible clip's largest |joint speed| / velocity limit.", type: number, exclusiveMinimum: 0, default: 1.0}
+          max_residual_over_weight: {description: "A frame is unsupported when the base wrench the contacts cannot supply (force / body weight and moment / (body weight x 1 m) as one vector) is longer than this.", type: number, exclusiveMinimum: 0, default: 0.03}
+          max_unsupported_frac: {description: "A feasible clip's largest share of unsupported frames.", type: number, minimum: 0, maximum: 1, default: 0.05}
+          max_penetration_cm: {description: "A feasible clip's deepest sole corner below the floor, cm.", type: number, minimum: 0, default: 2.0}
+          max_float_cm: {description: "A feasible clip's mean height of the lowest sole corner of feet labelled in contact, cm.", type: number, minimum: 0, default: 2.0}
+          max_skate_cm_s: {description: "A feasible clip's mean horizontal speed of feet labelled in contact in consecutive frames, cm/s.", type: number, minimum: 0, default: 5.0}
+      repair:
+        description: "Reference repair (src/e2h/control/repair.py): contact cleanup, a pelvis consistent with the feet, time scaling."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          min_flight_s: {description: "Flight gaps in the contact labels shorter than this are closed (label noise, not jumps), s.", type: number, minimum: 0, default: 0.1}
+          pelvis_smoothing_s: {description: "Gaussian low-pass (sigma, s) of the pelvis's horizontal path, tried when the base wrench is unsupported.", type: number, exclusiveMinimum: 0, default: 0.2}
+          pelvis_passes: {description: "Passes of the centre-of-mass (cart-table) correction.", type: integer, minimum: 0, default: 3}
+          zmp_margin_m: {description: "How far inside the support polygon the corrected ZMP is put, m.", type: number, minimum: 0, default: 0.02}
+          max_shift_m: {description: "Largest centre-of-mass shift of one pass, m.", type: number, exclusiveMinimum: 0, default: 0.1}
+          smoothing: {description: "Weight of the smoothness of the pelvis shift (second differences).", type: number, minimum: 0, default: 0.05}
+          time_scales: {description: "Slow-down factors tried, smallest first, where torque or speed limits are exceeded.", type: array, items: {type: number, minimum: 1.0}, default: [1.25, 1.5, 2.0]}
+      optimiser:
+        description: "The trajectory optimiser (src/e2h/control/optimiser.py): receding-horizon sampling MPC (MPPI over mujoco.rollout) of the servo targets in the env's residual action space; the experts the policy is distilled from. Offline, slower than real time."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          horizon_s: {description: "Planning horizon, s.", type: number, exclusiveMinimum: 0, default: 0.8}
+          n_knots: {description: "Action knots over the horizon (linear interpolation between them).", type: integer, minimum: 2, default: 5}
+          samples: {description: "Rolled-out plans per iteration (the nominal included).", type: integer, minimum: 2, default: 16}
+          iterations: {description: "Sampling iterations per control step.", type: integer, minimum: 1, default: 1}
+          noise: {description: "Standard deviation of the knot perturbations, action units ([-1, 1]).", type: number, minimum: 0, default: 0.3}
+          temperature: {description: "MPPI temperature as a share of the samples' mean cost above the best.", type: number, exclusiveMinimum: 0, default: 0.3}
+          keypoint_weight: {description: "Cost of the world keypoint error (weighted mean squared distance, m^2).", type: number, minimum: 0, default: 100.0}
+          pelvis_weight: {description: "Weight of the pelvis keypoint relative to the others.", type: number, minimum: 0, default: 3.0}
+          orientation_weight: {description: "Cost of the root orientation error (1 - |<q, q_ref>|).", type: number, minimum: 0, default: 20.0}
+          joint_weight: {description: "Cost of the joint angle error (mean squared, rad^2).", type: number, minimum: 0, default: 1.0}
+          action_weight: {description: "Cost of the residual actions (mean squared).", type: number, minimum: 0, default: 0.05}
+          action_rate_weight: {description: "Cost of the change of the residual actions from step to step (mean squared, from the last executed action on): smooth experts.", type: number, minimum: 0, default: 1.0}
+          fall_penalty: {description: "Cost per step with the root below the fall height.", type: number, minimum: 0, default: 100.0}
+          terminal_weight: {description: "Factor on the last step's cost of the horizon.", type: number, minimum: 0, default: 3.0}
+          warm_start: {description: "First plan: the inverse-dynamics feed-forward of the reference (servo offsets that give the physics check's torques) or the reference itself.", type: string, enum: [inverse_dynamics, reference], default: inverse_dynamics}
+          clips: {description: "Which clips the DAG runs it on: none, the training clips of the control keywords (train), or those and the held-out evaluation clips (all: the eval table gets an optimiser row).", type: string, enum: [none, train, all], default: none}
+      distill:
+        description: "The distilled policy (src/e2h/control/distill.py, control.policy: distill): behaviour cloning on the optimiser's state-action data, DAgger with the optimiser as teacher, PPO (+ AMP) fine-tuning."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          bc_epochs: {description: "Behaviour-cloning epochs on the optimiser's executions.", type: integer, minimum: 0, default: 30}
+          bc_lr: {description: "Adam learning rate of behaviour cloning (and of the DAgger refits).", type: number, exclusiveMinimum: 0, default: 1.0e-3}
+          bc_batch: {description: "Minibatch size of behaviour cloning.", type: integer, minimum: 1, default: 256}
+          dagger_rounds: {description: "DAgger rounds (student episodes labelled by the optimiser, then a refit).", type: integer, minimum: 0, default: 3}
+          dagger_episodes: {description: "Student episodes per training clip and round (more where the student fell, fail_weight).", type: integer, minimum: 1, default: 2}
+          dagger_epochs: {description: "Refit epochs after each DAgger round (on all data so far).", type: integer, minimum: 0, default: 10}
+          dagger_beta: {description: "In round i the teacher's action is executed with probability dagger_beta^(i+1), else the student's.", type: number, minimum: 0, maximum: 1, default: 0.5}
+          dagger_max_s: {description: "Longest DAgger episode, s (from a random frame).", type: number, exclusiveMinimum: 0, default: 1.5}
+          fail_weight: {description: "A clip's weight in the next round and in fine-tuning is 1 + fail_weight x the student's fall rate on it.", type: number, minimum: 0, default: 2.0}
+          max_tilt_deg: {description: "Early termination of the training envs (DAgger, fine-tuning): root tilt from the reference orientation, degrees (evaluation keeps control.env's).", type: number, exclusiveMinimum: 0, default: 40.0}
+          max_root_error_m: {description: "Early termination of the training envs: root (anchor) position error from the reference, m.", type: number, exclusiveMinimum: 0, default: 0.3}
+          log_std_init: {description: "Log standard deviation of the policy's actions when fine-tuning starts (the distilled student is close already).", type: number, default: -2.0}
+          finetune_timesteps: {description: "PPO (+ AMP) fine-tuning environment steps (control.ppo's other settings).", type: integer, minimum: 0, default: 20000}
+          finetune_lr: {description: "PPO learning rate of the fine-tuning.", type: number, exclusiveMinimum: 0, default: 1.0e-4}
       eval:
         type: object
         default: {}

@@ -1,6 +1,9 @@
-"""Measuring the executions (``e2h closedloop execute``): every generated robot clip executed by
-the control policy in MuJoCo, and judged, as described in :mod:`e2h.closedloop.executions`; plus
-the generation latency the episodes add to an attempt."""
+"""Measuring the executions (``e2h closedloop execute``): every generated robot clip executed in
+MuJoCo by the controller ``control.controller`` names — the control policy (``policy``), the
+trajectory optimiser (``optimiser``: offline, slower than real time) or the open-loop replay
+(``open_loop``) — and judged, as described in :mod:`e2h.closedloop.executions`; plus the
+generation latency the episodes add to an attempt. The rows' ``policy`` column, the latency
+file and the run's metrics name the controller."""
 
 from __future__ import annotations
 
@@ -17,6 +20,7 @@ from e2h.closedloop.executions import EXECUTION_COLUMNS, policy_assignment
 from e2h.closedloop.settings import ReturnStanceSettings
 from e2h.closedloop.stance import return_reference
 from e2h.control.env import TienKungEnv
+from e2h.control.experts import Diverged, optimise_reference
 from e2h.control.policy import load_policy
 from e2h.control.reference import load_references
 from e2h.control.settings import ControlSettings, derive_seed
@@ -95,14 +99,23 @@ class StanceReturn:
     def kinematic(self, end_qpos: np.ndarray) -> dict[str, Any]:
         return {"return_s": self.reference(end_qpos).duration, "return_fell": False}
 
-    def executed(self, act: Callable[[np.ndarray], np.ndarray], end_qpos: np.ndarray,
-                 seed: int) -> dict[str, Any]:
-        env = self.make_env([self.reference(end_qpos)])
-        try:
-            qpos, fell = rollout_qpos(env, act, 0, seed)
-        finally:
-            env.close()
-        return {"return_s": (len(qpos) - 1) * env.dt, "return_fell": bool(fell)}
+    def with_policy(self, act: Callable[[np.ndarray], np.ndarray]
+                    ) -> Callable[[Any, int], tuple[np.ndarray, bool]]:
+        """(reference, seed) → (qpos, fell) of ``act`` tracking the reference in a fresh env."""
+        def run(ref, seed: int) -> tuple[np.ndarray, bool]:
+            env = self.make_env([ref])
+            try:
+                return rollout_qpos(env, act, 0, seed)
+            finally:
+                env.close()
+        return run
+
+    def executed(self, controller: Callable[[Any, int], tuple[np.ndarray, bool]],
+                 end_qpos: np.ndarray, seed: int) -> dict[str, Any]:
+        """The way back from ``end_qpos`` run by ``controller`` ((reference, seed) → (qpos at
+        the policy rate, fell)): its seconds and whether the robot fell on it."""
+        qpos, fell = controller(self.reference(end_qpos), seed)
+        return {"return_s": (len(qpos) - 1) * self.dt, "return_fell": bool(fell)}
 
 
 NO_RETURN = {"return_s": float("nan"), "return_fell": False}  # fell: reset by hand instead
@@ -112,9 +125,12 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                        policy_of: Mapping[str, str], trained_on: Mapping[str, bool],
                        make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
                        judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
-                       robot_name: str, stance: StanceReturn) -> list[dict[str, Any]]:
+                       robot_name: str, stance: StanceReturn,
+                       optimise: Callable[[Any, int], tuple] | None = None
+                       ) -> list[dict[str, Any]]:
     """Execute every clip of every keyword ``rollouts`` times, then the way back to the stance
-    from where the robot stands (unless it fell); one row per execution.
+    from where the robot stands (unless it fell), by the same controller; one row per
+    execution.
 
     Args:
         clips: motion keyword → its generated robot clip files.
@@ -124,6 +140,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         make_env: references → a TienKungEnv over them (randomisation as evaluation).
         load_refs: clip files → control references at the policy rate.
         stance: the way back to the stance, executed and timed.
+        optimise: (reference, seed) → (qpos, fell): when given, the trajectory optimiser
+            executes every clip (and the way back) instead of a policy (``policy`` column
+            ``optimiser``).
     """
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
@@ -132,7 +151,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
             rows.append(kinematic_row(path, ref, keyword, judge, robot_kinematics, out_dir,
                                       robot_name) | stance.kinematic(ref.qpos[-1]))
         env = make_env(refs)
-        model = policies[policy_of[keyword]]
+        model = policies.get(policy_of.get(keyword, ""))
 
         def act(obs, model=model):
             return model.predict(obs, deterministic=True)[0]
@@ -141,13 +160,19 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
             for c_index, ref in enumerate(refs):
                 for r in range(int(rollouts)):
                     run_seed = seed + 10_000 * k_index + 100 * c_index + r
-                    qpos, fell = rollout_qpos(env, act, c_index, run_seed)
-                    back = NO_RETURN if fell else stance.executed(act, qpos[-1], run_seed)
+                    if optimise is not None:
+                        qpos, fell = optimise(ref, run_seed)
+                        controller = optimise
+                    else:
+                        qpos, fell = rollout_qpos(env, act, c_index, run_seed)
+                        controller = stance.with_policy(act)
+                    back = (NO_RETURN if fell
+                            else stance.executed(controller, qpos[-1], run_seed))
                     path = out_dir / f"{ref.name}_r{r}.npz"
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
                     rows.append({
                         "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
-                        "policy": policy_of[keyword],
+                        "policy": "optimiser" if optimise is not None else policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
                         "clip_s": ref.duration, "file": path.name}
@@ -166,6 +191,30 @@ def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_di
             "policy": "", "policy_trained_on_keyword": False, "fell": False,
             "executed_s": ref.duration, "clip_s": ref.duration, "file": target.name
             } | verdict(judge, robot_kinematics, Path(path), keyword)
+
+
+CONTROLLERS = ("policy", "optimiser", "open_loop")
+
+
+class OpenLoop:
+    """The open-loop replay as a policy: residual action 0 (the clip's joints as targets)."""
+
+    def __init__(self, n_joints: int):
+        self.zeros = np.zeros(n_joints, np.float32)
+
+    def predict(self, obs, deterministic: bool = True):
+        return self.zeros, None
+
+
+def optimised_qpos(ref, spec: RobotSpec, control: ControlSettings, seed: int
+                   ) -> tuple[np.ndarray, bool]:
+    """qpos (T, nq) and fall of the trajectory optimiser's execution of ``ref`` (offline, slower
+    than real time; a diverged simulation counts as a fall at the first frame)."""
+    try:
+        result = optimise_reference(ref, spec, control, seed)
+    except Diverged:
+        return ref.qpos[:1].copy(), True
+    return result["qpos"], bool(result["fell"])
 
 
 def generation_latency(generator, keywords: Sequence[str], seed: int,
@@ -201,8 +250,12 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     Returns: the run's metrics (executions, seconds, fall and accepted rates, mean generation s).
     """
     torch.set_num_threads(1)
-    models = {name: load_policy(folder, spec, control.env, release)[0]
-              for name, folder in policy_dirs.items()}
+    controller = control.controller
+    if controller not in CONTROLLERS:
+        raise ValueError(f"control.controller: {controller!r} is not one of {CONTROLLERS}")
+    models = ({name: load_policy(folder, spec, control.env, release)[0]
+               for name, folder in policy_dirs.items()} if controller == "policy"
+              else {name: OpenLoop(spec.n_joints) for name in policy_dirs})
     words = {p: w for p, w in policy_words.items() if p in models}
     by_keyword: dict[str, list[Path]] = {}
     for path in clips:
@@ -224,16 +277,20 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
         load_refs=lambda paths: load_references(paths, sim, dt), judge=judge,
         robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
         seed=derive_seed(seed, 23), robot_name=spec.name,
-        stance=StanceReturn(sim, dt, return_stance, make_env))
+        stance=StanceReturn(sim, dt, return_stance, make_env),
+        optimise=((lambda ref, s: optimised_qpos(ref, spec, control, s))
+                  if controller == "optimiser" else None))
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)
     write_tsv(table, EXECUTION_COLUMNS, rows)
     write_json(latency_path, {"generation_s": latency, "unit": "s per clip, LM + decoder, "
-                              "one thread, one sample timed per keyword"})
+                              "one thread, one sample timed per keyword",
+                              "controller": controller})
     accepted = [not r["fell"] and r["judged"] == r["keyword"] for r in rows]
     returned = [r for r in rows if r["controller"] == "policy" and not r["fell"]]
     metrics = {"executions": float(len(rows)), "seconds": execute_s,
+               f"controller_{controller}": 1.0,
                "return_s_mean": (float(np.mean([r["return_s"] for r in returned]))
                                  if returned else float("nan")),
                "return_fall_rate": (float(np.mean([r["return_fell"] for r in returned]))
@@ -244,5 +301,6 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     for keyword in sorted(by_keyword):
         mine = [a for a, r in zip(accepted, rows, strict=True) if r["keyword"] == keyword]
         metrics[f"accepted.{keyword}"] = float(np.mean(mine))
-    log.info("executions: %s", {k: round(v, 3) for k, v in metrics.items()})
+    log.info("executions by the %s: %s", controller,
+             {k: round(v, 3) for k, v in metrics.items()})
     return metrics

@@ -1,6 +1,7 @@
-"""``e2h control check-references | feasible-references | train | evaluate | release |
-render``. Each parses its arguments, builds the settings, calls one library function and logs
-one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs none)."""
+"""``e2h control check-references | repair-references | optimise | feasible-references | train |
+distill | evaluate | release | render``. Each parses its arguments, builds the settings, calls
+one library function and logs one MLflow run (:func:`e2h.tracking.log_run`; ``release`` logs
+none)."""
 
 from __future__ import annotations
 
@@ -21,6 +22,7 @@ from e2h.control.feasibility import feasible_references
 from e2h.control.physics_check import check_references
 from e2h.control.release import release_policy
 from e2h.control.render import NoGLError, render_policy
+from e2h.control.repair import repair_references
 from e2h.control.settings import ControlSettings
 from e2h.robot.spec import RobotSpec, robot_spec_from_config
 from e2h.settings import as_dict, from_config
@@ -30,13 +32,33 @@ log = logging.getLogger(__name__)
 
 
 def register(subparsers: argparse._SubParsersAction) -> None:
-    p = subparsers.add_parser("check-references", help="pinocchio physics check of robot clips "
-                              "(RNEA torques vs limits, root wrench, ZMP vs support polygon)")
+    p = subparsers.add_parser("check-references", help="physics check of robot clips (inverse "
+                              "dynamics, contact wrenches as a QP: torques vs limits, unsupported "
+                              "base wrench, contact geometry)")
     add_config_argument(p)
     p.add_argument("--clips", required=True, type=Path, nargs="+")
     p.add_argument("--out", required=True, type=Path, help="per-clip table (tsv)")
     p.add_argument("--out-json", required=True, type=Path)
     p.set_defaults(func=run_check_references)
+
+    p = subparsers.add_parser("repair-references", help="physics check, then repair what a "
+                              "simple transformation fixes (contacts, pelvis, time scaling) or "
+                              "mark the clip infeasible with the reason")
+    add_config_argument(p)
+    p.add_argument("--clips", required=True, type=Path, nargs="+")
+    p.add_argument("--out-dir", required=True, type=Path, help="one robot clip per input")
+    p.add_argument("--table", required=True, type=Path, help="per-clip table (tsv)")
+    p.set_defaults(func=run_repair_references)
+
+    p = subparsers.add_parser("optimise", help="execute reference clips with the trajectory "
+                              "optimiser (sampling MPC on the MuJoCo model): experts' "
+                              "trajectories and actions, the per-clip table")
+    add_config_argument(p)
+    p.add_argument("--clips", required=True, type=Path, nargs="+")
+    p.add_argument("--judge", type=Path, default=None, help="motion judge (judge.pt)")
+    p.add_argument("--out-dir", required=True, type=Path, help="one executed clip per input")
+    p.add_argument("--table", required=True, type=Path, help="per-clip table (tsv)")
+    p.set_defaults(func=run_optimise)
 
     p = subparsers.add_parser("feasible-references", help="execute robot clips with PD tracking "
                               "and an annealed root assist; keep the executed trajectories")
@@ -58,6 +80,17 @@ def register(subparsers: argparse._SubParsersAction) -> None:
                    "(as control.ppo.resume: true)")
     p.set_defaults(func=run_train_policy)
 
+    p = subparsers.add_parser("distill", help="distil a policy from the optimiser: behaviour "
+                              "cloning, DAgger with the optimiser as teacher, PPO + AMP "
+                              "fine-tuning")
+    add_config_argument(p)
+    p.add_argument("--name", required=True)
+    p.add_argument("--clips", required=True, type=Path, nargs="+", help="training references")
+    p.add_argument("--experts", required=True, type=Path, nargs="+",
+                   help="the optimiser's executions of them (state-action data, AMP experts)")
+    p.add_argument("--out-dir", required=True, type=Path)
+    p.set_defaults(func=run_distill_policy)
+
     p = subparsers.add_parser("evaluate", help="eval table per keyword: policy vs the "
                               "open-loop replay baseline")
     add_config_argument(p)
@@ -71,6 +104,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--seen", action="store_true", help="the clips were used in training")
     p.add_argument("--judge", type=Path, default=None, help="motion judge (results/motion/model/"
                    "judge.pt): is the executed motion judged as its keyword")
+    p.add_argument("--optimiser", type=Path, default=None, help="the optimiser's table of the "
+                   "same clips (optimiser_eval.json): its rows beside the others")
     p.add_argument("--out", required=True, type=Path, help="eval.json")
     p.add_argument("--table", required=True, type=Path, help="eval.tsv")
     p.set_defaults(func=run_evaluate_policy)
@@ -111,6 +146,30 @@ def run_check_references(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_repair_references(args: argparse.Namespace) -> int:
+    control, spec = _settings(args)
+    summary = repair_references(args.clips, spec, control.physics_check, control.repair,
+                                control.env.sim_dt, args.out_dir, args.table)
+    log_run(args.config, RunKey(stage="repair_references"), params=as_dict(control.repair),
+            metrics=summary, artifacts=[args.table, args.table.with_suffix(".json")])
+    return 0
+
+
+def run_optimise(args: argparse.Namespace) -> int:
+    # heavy: the judge needs torch (evaluate's imports), which check-references never loads
+    from e2h.control.experts import optimise_references
+    from e2h.motion.generate import load_torch
+    from e2h.motion.judge import Judge
+
+    control, spec = _settings(args)
+    judge = Judge.from_state(load_torch(args.judge)) if args.judge else None
+    summary = optimise_references(args.clips, spec, control, int(args.config["seed"]), judge,
+                                  args.out_dir, args.table)
+    log_run(args.config, RunKey(stage="optimise"), params=as_dict(control.optimiser),
+            metrics=summary, artifacts=[args.table, args.table.with_suffix(".json")])
+    return 0
+
+
 def run_feasible_references(args: argparse.Namespace) -> int:
     control, spec = _settings(args)
     summary = feasible_references(args.clips, spec, control, args.out_dir, args.summary)
@@ -140,6 +199,22 @@ def run_train_policy(args: argparse.Namespace) -> int:
     return 0
 
 
+def run_distill_policy(args: argparse.Namespace) -> int:
+    # heavy: torch + stable_baselines3 (see run_train_policy)
+    from e2h.control.distill import distill_log, distill_policy
+    from e2h.control.train import training_log
+
+    control, spec = _settings(args)
+    summary = distill_policy(control, spec, int(args.config["seed"]), args.clips, args.experts,
+                             args.out_dir)
+    params, metrics, history = training_log(summary)
+    log_run(args.config, RunKey(stage="distill_policy", extra=(("policy", args.name),)),
+            params=params | {f"distill.{k}": v for k, v in as_dict(control.distill).items()},
+            metrics=metrics | distill_log(summary), metric_history=history,
+            artifacts=[args.out_dir / "train.json"])
+    return 0
+
+
 def run_evaluate_policy(args: argparse.Namespace) -> int:
     # heavy: torch + stable_baselines3 (see run_train_policy)
     from e2h.control.evaluate import evaluate_policy
@@ -148,7 +223,8 @@ def run_evaluate_policy(args: argparse.Namespace) -> int:
     metrics, clips = evaluate_policy(
         args.name, args.clips, control, spec, int(args.config["seed"]),
         policy_dir=args.policy_dir, release=args.release, seen=args.seen,
-        judge_path=args.judge, out_json=args.out, out_table=args.table)
+        judge_path=args.judge, out_json=args.out, out_table=args.table,
+        optimiser=args.optimiser)
     log_run(args.config, RunKey(stage="evaluate_policy", extra=(("policy", args.name),)),
             params={"release": args.release, "seen": args.seen, "clips": ",".join(clips)},
             metrics=metrics, artifacts=[args.out, args.table])

@@ -129,9 +129,80 @@ class FeasibilitySettings:
 
 @dataclass(frozen=True, kw_only=True)
 class PhysicsCheckSettings:
-    """``control.physics_check``: friction coefficient of the contact-cone check."""
+    """``control.physics_check``: the contact QP's friction, the derivative filter (window in
+    seconds, polynomial order) and the limits a feasible clip keeps (:mod:`.physics_check`)."""
 
     friction: float = 1.0
+    window_s: float = 0.15
+    polyorder: int = 3
+    max_torque_ratio: float = 1.0
+    max_velocity_ratio: float = 1.0
+    max_residual_over_weight: float = 0.03
+    max_unsupported_frac: float = 0.05
+    max_penetration_cm: float = 2.0
+    max_float_cm: float = 2.0
+    max_skate_cm_s: float = 5.0
+
+
+@dataclass(frozen=True, kw_only=True)
+class RepairSettings:
+    """``control.repair``: the shortest flight kept (s), the pelvis low-pass (s), centre-of-mass
+    passes, ZMP margin inside the support polygon (m), largest shift (m), smoothness of the
+    shift, the time-scaling factors tried (:mod:`.repair`)."""
+
+    min_flight_s: float = 0.1
+    pelvis_smoothing_s: float = 0.2
+    pelvis_passes: int = 3
+    zmp_margin_m: float = 0.02
+    max_shift_m: float = 0.1
+    smoothing: float = 0.05
+    time_scales: tuple[float, ...] = (1.25, 1.5, 2.0)
+
+
+@dataclass(frozen=True, kw_only=True)
+class OptimiserSettings:
+    """``control.optimiser``: the sampling MPC teacher (:mod:`.optimiser`): horizon (s), knots,
+    samples and iterations per control step, noise (action units), MPPI temperature, the cost
+    weights, the warm start (``inverse_dynamics`` | ``reference``) and which clips it runs on in
+    the DAG (``none`` | ``train`` | ``all``: the training clips, or those and the held-out)."""
+
+    horizon_s: float = 0.8
+    n_knots: int = 5
+    samples: int = 16
+    iterations: int = 1
+    noise: float = 0.3
+    temperature: float = 0.3
+    keypoint_weight: float = 100.0
+    pelvis_weight: float = 3.0
+    orientation_weight: float = 20.0
+    joint_weight: float = 1.0
+    action_weight: float = 0.05
+    action_rate_weight: float = 1.0
+    fall_penalty: float = 100.0
+    terminal_weight: float = 3.0
+    warm_start: str = "inverse_dynamics"
+    clips: str = "none"
+
+
+@dataclass(frozen=True, kw_only=True)
+class DistillSettings:
+    """``control.distill``: behaviour cloning, DAgger with the optimiser as teacher, PPO (+ AMP)
+    fine-tuning (:mod:`.distill`; with ``control.policy: distill``)."""
+
+    bc_epochs: int = 30
+    bc_lr: float = 1.0e-3
+    bc_batch: int = 256
+    dagger_rounds: int = 3
+    dagger_episodes: int = 2
+    dagger_epochs: int = 10
+    dagger_beta: float = 0.5
+    dagger_max_s: float = 1.5
+    fail_weight: float = 2.0
+    max_tilt_deg: float = 40.0
+    max_root_error_m: float = 0.3
+    log_std_init: float = -2.0
+    finetune_timesteps: int = 20000
+    finetune_lr: float = 1.0e-4
 
 
 @dataclass(frozen=True, kw_only=True)
@@ -158,6 +229,7 @@ class ControlSettings:
     """``control``: which policies run on which clips, and every part of their training."""
 
     policy: str = "release"
+    controller: str = "policy"
     release_dir: str | None = None
     keywords: tuple[str, ...] | None = None
     per_keyword: bool = False
@@ -170,6 +242,9 @@ class ControlSettings:
     randomization: RandomizationSettings = field(default_factory=RandomizationSettings)
     feasibility: FeasibilitySettings = field(default_factory=FeasibilitySettings)
     physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
+    repair: RepairSettings = field(default_factory=RepairSettings)
+    optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
+    distill: DistillSettings = field(default_factory=DistillSettings)
     eval: EvalSettings = field(default_factory=EvalSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
 
