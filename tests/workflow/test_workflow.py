@@ -60,24 +60,39 @@ def test_tiny_workflow_closes_the_loop(tiny_run):
     summary = pd.read_csv(tiny_run / "results/closedloop/summary.tsv", sep="\t",
                           dtype={"subject": str, "vocab": str})
     per_subject = summary[summary["subject"] != "mean"]
+    steps = loop["adaptation"]["steps_db"]
     assert len(per_subject) == 2 * 2 * len(loop["strategies"]) * len(loop["decoders"]) * len(
-        loop["controllers"])
+        loop["controllers"]) * len(steps)
+    assert set(per_subject["trials"]) == {"fresh"}
+    assert set(per_subject["adaptation_db"]) == set(steps)
     assert set(summary["subject"]) == {"01", "02", "mean"}
     assert summary["success_rate"].between(0, 1).all()
     result = json.loads((tiny_run / "results/closedloop/sub-01_vocab-6_naive.json").read_text())
-    run = next(r for r in result["runs"]
-               if (r["decoder"], r["controller"]) == ("conformer", "policy"))
+    adapting = max(steps)
+    run = next(r for r in result["runs"] if (r["decoder"], r["controller"], r["adaptation_db"])
+               == ("conformer", "policy", adapting))
     episodes = run["episodes"]
     assert len(episodes) == 6 * loop["episodes_per_intent"]
+    fresh = pd.read_csv(tiny_run / "results/closedloop/sub-01/fresh_vocab-6.tsv", sep="\t")
     for episode in episodes:  # every attempt ends inside the budget; success ends the episode
         ends = [a["ends_at_s"] for a in episode["attempts"]]
         assert all(e <= result["budget_s"] for e in ends) and ends == sorted(ends)
         outcomes = [a["outcome"] for a in episode["attempts"]]
         assert "success" not in outcomes[:-1]
         assert episode["success"] == (outcomes[-1:] == ["success"])
+        # the subject adapts: one step up per failed attempt, up to the cap; fresh trials
+        levels = [a["level_db"] for a in episode["attempts"]]
+        assert levels == [min(i * adapting, loop["adaptation"]["cap_db"])
+                          for i in range(len(levels))]
+        assert {a["trial_id"] for a in episode["attempts"]} <= set(fresh["trial_id"])
+        for attempt in episode["attempts"][:-1]:  # the cycle after a failure
+            assert attempt["return_s"] > 0 and attempt["rest_s"] == \
+                loop["protocol"]["rest_s"]
     executions = pd.read_csv(tiny_run / "results/closedloop/executions.tsv", sep="\t")
     # every generated clip: rollouts with the policy, and once as it is (kinematic)
     assert (executions["controller"] == "policy").sum() == 6 * loop["rollouts_per_clip"]
+    standing = executions[~executions["fell"].astype(bool)]  # then it walked back and was timed
+    assert (standing["return_s"] > 0).all()
     assert (executions["controller"] == "kinematic").sum() == 6
     for name in executions["file"]:
         assert (tiny_run / "results/closedloop/executions" / name).is_file()
@@ -104,8 +119,6 @@ def test_reports_have_every_section(tiny_run):
 def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
     """The report as a user sees it: Chromium draws the closed-loop section (skips without
     Chromium, e.g. in CI; tools/install_chromium.sh installs it)."""
-    import shutil
-
     if not any(shutil.which(b) for b in ("chromium", "chromium-browser", "google-chrome")):
         pytest.skip("no Chromium (tools/install_chromium.sh)")
     from PIL import Image
@@ -123,6 +136,33 @@ def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
     report_screenshots.screenshot(report_screenshots.chromium(), page.as_uri(), shot, 800, 600)
     pixels = np.asarray(Image.open(shot).convert("L"), float)
     assert pixels.shape == (600, 800) and pixels.std() > 10   # not a blank page
+
+
+TABLE_EDGES = """() => [...document.querySelectorAll('table')].map(t => [
+    Math.round(t.getBoundingClientRect().right),
+    [...t.rows[0].cells].map(c => c.innerText).join(' | ')])"""
+
+
+def test_every_report_table_fits_a_1280_px_window(tiny_run):
+    """Each table of the summary and subject reports ends inside a 1280 px window (nothing cut
+    off on the right; the TSVs keep every column)."""
+    sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright not installed")
+    browser_path = next((shutil.which(b) for b in ("chromium", "chromium-browser",
+                                                   "google-chrome") if shutil.which(b)), None)
+    if browser_path is None:
+        pytest.skip("no Chromium (tools/install_chromium.sh)")
+    too_wide = {}
+    with sync_api.sync_playwright() as p:
+        browser = p.chromium.launch(executable_path=browser_path, args=["--no-sandbox"])
+        page = browser.new_page(viewport={"width": 1280, "height": 900})
+        for report in sorted((tiny_run / "results/reports").glob("*.html")):
+            page.goto(report.as_uri())
+            edges = page.evaluate(TABLE_EDGES)
+            assert edges, f"{report.name}: no tables"
+            too_wide |= {f"{report.name}: {head}": right for right, head in edges
+                         if right > 1280}
+        browser.close()
+    assert too_wide == {}
 
 
 def test_outputs_are_readable_like_any_file_the_user_writes(tiny_run):

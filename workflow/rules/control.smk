@@ -1,4 +1,4 @@
-# Whole-body control: physics check of the robot clips (pinocchio), dynamically feasible
+# Whole-body control: physics check of the robot clips (contact-wrench QP), dynamically feasible
 # references, AMP policies on SB3 PPO, evaluation against the open-loop replay baseline, renders.
 # control_targets() lists what `all` needs.
 
@@ -21,11 +21,22 @@ TRAIN_CLIPS, EVAL_CLIPS, EVAL_SEEN = cp.clip_split(
 )
 CONTROL_CLIPS = sorted({c for v in list(TRAIN_CLIPS.values()) + list(EVAL_CLIPS.values()) for c in v})
 FEASIBLE_CLIPS = sorted({c for v in TRAIN_CLIPS.values() for c in v})
+HELDOUT_CLIPS = sorted({c for p, v in EVAL_CLIPS.items() if not EVAL_SEEN[p] for c in v})
+# The trajectory optimiser: the training clips' repaired references (the experts), and with
+# control.optimiser.clips: all also the held-out clips as they are (an eval-table row).
+OPTIMISER_SPLITS = {"none": {}, "train": {"train": FEASIBLE_CLIPS},
+                    "all": {"train": FEASIBLE_CLIPS, "eval": HELDOUT_CLIPS}}[CONTROL.optimiser.clips]
+OPTIMISER_SPLITS = {s: c for s, c in OPTIMISER_SPLITS.items() if c}
 POLICY_SOURCE = (
     {p: PATHS.release_dir / p for p in POLICIES}
     if CONTROL.policy == "release"
     else {p: CONTROL_DIR / p for p in POLICIES}
 )
+if CONTROL.policy == "distill" and "train" not in OPTIMISER_SPLITS:
+    raise WorkflowError(
+        "config key control.policy: distill needs the optimiser's executions of the training "
+        "clips (control.optimiser.clips: train or all)"
+    )
 
 _empty = sorted(p for p, clips in TRAIN_CLIPS.items() if not clips)
 if _empty:
@@ -52,8 +63,10 @@ wildcard_constraints:
 # functions beside rules).
 control_targets = partial(
     list,
-    [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "feasible_summary.tsv"]
+    [CONTROL_DIR / "physics_check.tsv", CONTROL_DIR / "references.tsv",
+     CONTROL_DIR / "feasible_summary.tsv"]
     + [CONTROL_DIR / p / "eval.tsv" for p in POLICIES]
+    + [CONTROL_DIR / f"optimiser_{s}.tsv" for s in OPTIMISER_SPLITS]
     + [CONTROL_DIR / p / "render" / f"{k}.gif" for p in POLICIES for k in POLICIES[p]],
 )
 
@@ -80,6 +93,68 @@ rule check_references:
     shell:
         "e2h control check-references --config-json {params.cfg} --clips {input}"
         " --out {output.table} --out-json {output.json} > {log} 2>&1"
+
+
+rule repair_references:
+    input:
+        [PATHS.robot_clip(c) for c in CONTROL_CLIPS],
+    output:
+        clips=[CONTROL_DIR / "references" / f"{c}.npz" for c in CONTROL_CLIPS],
+        table=report(CONTROL_DIR / "references.tsv", category="Control",
+                     subcategory="Repaired references"),
+        json=CONTROL_DIR / "references.json",
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+        out_dir=CONTROL_DIR / "references",
+    log:
+        "logs/control/repair_references.log",
+    benchmark:
+        "benchmarks/control/repair_references.tsv"
+    threads: 1
+    resources:
+        mem_mb=800,
+        runtime=_minutes(5, 0.1, len(CONTROL_CLIPS)),
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h control repair-references --config-json {params.cfg} --clips {input}"
+        " --out-dir {params.out_dir} --table {output.table} > {log} 2>&1"
+
+
+rule optimise_references:
+    input:
+        clips=lambda wc: [
+            CONTROL_DIR / "references" / f"{c}.npz" if wc.split == "train" else PATHS.robot_clip(c)
+            for c in OPTIMISER_SPLITS[wc.split]
+        ],
+        judge=PATHS.motion_model("judge"),
+    output:
+        table=report(CONTROL_DIR / "optimiser_{split}.tsv", category="Control",
+                     subcategory="Trajectory optimiser", labels={"clips": "{split}"}),
+        json=CONTROL_DIR / "optimiser_{split}.json",
+        trajectories=directory(CONTROL_DIR / "optimiser" / "{split}"),
+    params:
+        cfg=stage_config("vocabulary", "robot", "control"),
+    log:
+        "logs/control/optimise_references/{split}.log",
+    benchmark:
+        "benchmarks/control/optimise_references/{split}.tsv"
+    wildcard_constraints:
+        split="train|eval",
+    threads: 1
+    resources:
+        mem_mb=1500,
+        # measured: ~5 CPU s per clip-second at 16 samples x 1 iteration x 0.8 s horizon, i.e.
+        # ~0.25 min per 3 s clip; twice that as the limit, scaled with the work per step
+        runtime=lambda wc: _minutes(5, 0.04 * CONTROL.optimiser.samples
+                                    * CONTROL.optimiser.iterations * CONTROL.optimiser.horizon_s,
+                                    len(OPTIMISER_SPLITS[wc.split])),
+    conda:
+        "../../envs/control.yaml"
+    shell:
+        "e2h control optimise --config-json {params.cfg} --clips {input.clips}"
+        " --judge {input.judge} --out-dir {output.trajectories} --table {output.table}"
+        " > {log} 2>&1"
 
 
 rule feasible_references:
@@ -137,11 +212,55 @@ if CONTROL.policy == "train":
             " > {log} 2>&1"
 
 
+if CONTROL.policy == "distill":
+
+    rule distill_policy:
+        input:
+            clips=lambda wc: [CONTROL_DIR / "references" / f"{c}.npz" for c in TRAIN_CLIPS[wc.policy]],
+            experts=CONTROL_DIR / "optimiser" / "train",
+            table=CONTROL_DIR / "optimiser_train.json",
+        output:
+            policy=CONTROL_DIR / "{policy}" / "policy.zip",
+            disc=CONTROL_DIR / "{policy}" / "discriminator.pt",
+            train=CONTROL_DIR / "{policy}" / "train.json",
+        params:
+            cfg=stage_config("vocabulary", "robot", "control"),
+            out_dir=lambda wc: CONTROL_DIR / wc.policy,
+            experts=lambda wc: [
+                CONTROL_DIR / "optimiser" / "train" / f"{c}.npz" for c in TRAIN_CLIPS[wc.policy]
+            ],
+        log:
+            "logs/control/distill_policy/{policy}.log",
+        benchmark:
+            "benchmarks/control/distill_policy/{policy}.tsv"
+        threads: 1
+        resources:
+            mem_mb=2000,
+            # DAgger: one optimiser step (~0.1 CPU s) per labelled state; then PPO at ~400 steps/s
+            runtime=lambda wc: _minutes(
+                10 + CONTROL.distill.dagger_rounds * CONTROL.distill.dagger_episodes * 3
+                * CONTROL.distill.dagger_max_s / CONTROL.env.policy_dt * 0.1 / 60
+                * len(TRAIN_CLIPS[wc.policy]),
+                1 / (400 * 60),
+                CONTROL.distill.finetune_timesteps,
+            ),
+        conda:
+            "../../envs/control.yaml"
+        shell:
+            "e2h control distill --config-json {params.cfg} --name {wildcards.policy}"
+            " --clips {input.clips} --experts {params.experts} --out-dir {params.out_dir}"
+            " > {log} 2>&1"
+
+
 rule evaluate_policy:
     input:
         clips=lambda wc: [PATHS.robot_clip(c) for c in EVAL_CLIPS[wc.policy]],
         policy=lambda wc: POLICY_SOURCE[wc.policy] / "policy.zip",
         judge=PATHS.motion_model("judge"),
+        optimiser=lambda wc: (
+            [CONTROL_DIR / "optimiser_eval.json"]
+            if "eval" in OPTIMISER_SPLITS and not EVAL_SEEN[wc.policy] else []
+        ),
     output:
         json=CONTROL_DIR / "{policy}" / "eval.json",
         table=report(CONTROL_DIR / "{policy}" / "eval.tsv", category="Control",
@@ -149,9 +268,10 @@ rule evaluate_policy:
     params:
         cfg=stage_config("vocabulary", "robot", "control"),
         policy_dir=lambda wc: POLICY_SOURCE[wc.policy],
-        flags=lambda wc: " ".join(
+        flags=lambda wc, input: " ".join(
             (["--release"] if CONTROL.policy == "release" else [])
             + (["--seen"] if EVAL_SEEN[wc.policy] else [])
+            + [f"--optimiser {p}" for p in input.optimiser]
         ),
     log:
         "logs/control/evaluate_policy/{policy}.log",

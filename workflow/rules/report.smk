@@ -28,14 +28,13 @@ rule summary_report:
     input:
         accuracy=PATHS.accuracy_table,
         closed_loop=PATHS.closed_loop_summary,
-        closed_loop_md=PATHS.closed_loop_summary.with_suffix(".md"),
         curve=PATHS.closed_loop_curve,
         generation=PATHS.generation_eval,
         control=[CONTROL_DIR / p / "eval.tsv" for p in POLICIES],
     output:
         report(PATHS.summary_report, category="Subject reports", labels={"subject": "all"}),
     params:
-        cfg=stage_config(),
+        cfg=stage_config("closedloop"),
         subjects=SUBJECTS,
     log:
         "logs/summary_report.log",

@@ -17,13 +17,16 @@ import pandas as pd
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path
 
-SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller", "episodes",
+SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller",
+                   "adaptation_db", "trials", "episodes",
                    "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
-                   "mean_decode_s", "mean_generation_s", "mean_execution_s", "fail_decoding",
+                   "mean_decode_s", "mean_generation_s", "mean_execution_s", "mean_decide_s",
+                   "mean_return_s", "mean_rest_s", "fail_decoding",
                    "fail_fell", "fail_wrong_motion", "fail_no_motion",
                    "exec_success_given_decoded", "wrong_decode_share_of_successes")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
+CONDITION = ("vocab", "strategy", "decoder", "controller", "adaptation_db")
 
 
 def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -35,22 +38,26 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             n_words = len({e["intent"] for e in run["episodes"]})
             rows.append({"subject": result["subject"], "vocab": result["vocab"],
                          "n_words": n_words, "strategy": result["strategy"],
-                         "decoder": run["decoder"], "controller": run["controller"]}
+                         "decoder": run["decoder"], "controller": run["controller"],
+                         "adaptation_db": float(run.get("adaptation_db", 0.0)),
+                         "trials": run.get("trials", "recorded")}
                         | run["summary"])
-    condition = ("vocab", "strategy", "decoder", "controller")
+    condition = CONDITION
     means = []
     for key in sorted({tuple(r[c] for c in condition) for r in rows}):
         mine = [r for r in rows if tuple(r[c] for c in condition) == key]
         mean = dict(zip(condition, key, strict=True)) | {"subject": "mean",
-                                                         "n_words": mine[0]["n_words"]}
-        for column in SUMMARY_COLUMNS[6:]:
+                                                         "n_words": mine[0]["n_words"],
+                                                         "trials": mine[0]["trials"]}
+        for column in SUMMARY_COLUMNS[SUMMARY_COLUMNS.index("episodes"):]:
             values = np.array([r.get(column, np.nan) for r in mine], float)
             mean[column] = (float(np.nanmean(values)) if np.isfinite(values).any()
                             else float("nan"))
         means.append(mean)
     order = {"naive": 0, "feedback_aware": 1}
     return sorted(rows + means, key=lambda r: (r["vocab"] != "6", r["controller"] != "policy",
-                                               r["decoder"], order.get(r["strategy"], 9),
+                                               r["decoder"], r["adaptation_db"],
+                                               order.get(r["strategy"], 9),
                                                r["subject"] == "mean", r["subject"]))
 
 
@@ -60,12 +67,13 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
     attempt time and the paper's success rate."""
     subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
     out = []
-    condition = ("vocab", "decoder", "controller", "strategy")
+    condition = CONDITION
     for mean in (r for r in rows if r["subject"] == "mean"):
         mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
                 and all(r[c] == mean[c] for c in condition)}
         row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
-               "robot": mean["controller"], "strategy": mean["strategy"]}
+               "robot": mean["controller"], "strategy": mean["strategy"],
+               "adaptation": _adaptation(mean)}
         row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
         row |= {"mean": _pct(mean["success_rate"]),
                 "decoder top-1": _pct(mean["first_attempt_top1"]),
@@ -80,6 +88,81 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
                 else ""}
         out.append(row)
     return out
+
+
+def _adaptation(row: Mapping[str, Any]) -> str:
+    step = float(row.get("adaptation_db", 0.0))
+    return f"+{step:g} dB per failure" if step else "none"
+
+
+def _condition(row: Mapping[str, Any]) -> str:
+    adapts = f", adapts {_adaptation(row)}" if float(row.get("adaptation_db", 0.0)) else ""
+    return (f"{row['n_words']} words, {row['decoder']}, {row['controller']}, "
+            f"{str(row['strategy']).replace('_', '-')}{adapts}")
+
+
+def report_table(rows: Sequence[Mapping[str, Any]], per_subject: bool) -> pd.DataFrame:
+    """The closed-loop table of the HTML reports: one row per condition (vocabulary, decoder,
+    robot, strategy in one cell) and eight grouped columns, so it fits a 1280 px window; every
+    column is in ``summary.tsv``. ``per_subject``: the ``mean`` rows with each subject's success
+    in one cell (the summary report); otherwise the subject's own rows (its report)."""
+    subjects = sorted({r["subject"] for r in rows if r["subject"] != "mean"})
+    condition = CONDITION
+    shown = [r for r in rows if (r["subject"] == "mean") == per_subject]
+    out = []
+    for row in shown:
+        entry = {"condition": _condition(row), "success": _pct(row["success_rate"])}
+        if per_subject:
+            mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
+                    and all(r[c] == row[c] for c in condition)}
+            entry["per subject"] = " · ".join(_pct(mine[s]["success_rate"]) if s in mine
+                                              else "–" for s in subjects)
+        else:
+            entry["time to success (s)"] = _seconds(row["mean_time_to_success_s"])
+        entry |= {"top-1: first / all attempts": f"{_pct(row['first_attempt_top1'])} / "
+                                                 f"{_pct(row['attempt_top1'])}",
+                  "attempts": f"{row['mean_attempts']:.1f}",
+                  "attempt (s)": _seconds(row["mean_attempt_s"]),
+                  "failed: decoding / fell / wrong motion":
+                      " / ".join(_pct(row[k]) for k in ("fail_decoding", "fail_fell",
+                                                         "fail_wrong_motion")),
+                  "paper": _pct(PAPER_SUCCESS[row["vocab"]]) if row["vocab"] in PAPER_SUCCESS
+                  else ""}
+        out.append(entry)
+    return pd.DataFrame(out)
+
+
+ATTEMPT_PARTS = {"mean_protocol_s": "protocol", "mean_decode_s": "decoding",
+                 "mean_generation_s": "generation", "mean_execution_s": "execution",
+                 "mean_decide_s": "decision", "mean_return_s": "back to stance",
+                 "mean_rest_s": "rest", "mean_attempt_s": "attempt"}
+
+
+def attempt_time_table(rows: Sequence[Mapping[str, Any]]) -> pd.DataFrame:
+    """The attempt cycle broken down, s per attempt (mean over subjects), one row per condition:
+    the EEG protocol, decoding, generation, execution, the subject's decision, the robot's way
+    back to its stance (or its reset after a fall) and the rest after a failure."""
+    out = [{"condition": _condition(r)} | {name: _seconds(r[key])
+                                           for key, name in ATTEMPT_PARTS.items()}
+           for r in rows if r["subject"] == "mean"]
+    return pd.DataFrame(out)
+
+
+def report_table_caption(rows: Sequence[Mapping[str, Any]], budget_s: float,
+                         per_subject: bool) -> str:
+    """What :func:`report_table` shows, in one paragraph."""
+    subjects = ", ".join(f"sub-{s}" for s in sorted({r["subject"] for r in rows
+                                                     if r["subject"] != "mean"}))
+    whose = (f"Success: mean over subjects; per subject: {subjects}." if per_subject
+             else "Success: share of episodes.")
+    return (f"Episodes of every intent until the robot did the intended motion or {budget_s:g} s "
+            f"ran out. {whose} Top-1 of the decoder on first attempts and on every attempt "
+            "(after the strategy); failed attempts by first cause, as shares of all attempts. "
+            "Every column is in results/closedloop/summary.tsv.")
+
+
+def _seconds(value: float) -> str:
+    return "–" if not np.isfinite(value) else f"{value:.1f}"
 
 
 def _pct(value: float) -> str:
@@ -126,14 +209,16 @@ def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> Non
                 continue
             budgets = r["budgets_s"]
             for run in r["runs"]:
-                curves.setdefault((run["decoder"], run["controller"], r["strategy"]),
+                step = float(run.get("adaptation_db", 0.0))
+                curves.setdefault((run["decoder"], run["controller"], step, r["strategy"]),
                                   []).append(run["success_curve"])
         colours = {}
-        for (decoder, controller, strategy), values in sorted(curves.items()):
-            colour = colours.setdefault((decoder, controller), f"C{len(colours)}")
+        for (decoder, controller, step, strategy), values in sorted(curves.items()):
+            colour = colours.setdefault((decoder, controller, step), f"C{len(colours)}")
+            adapts = f", +{step:g} dB/failure" if step else ""
             ax.plot(budgets, 100 * np.mean(values, axis=0), color=colour,
                     ls="-" if strategy == "feedback_aware" else "--",
-                    label=f"{decoder}, {controller}, {strategy}")
+                    label=f"{decoder}, {controller}{adapts}, {strategy}")
         if budgets is not None and vocab in PAPER_SUCCESS:
             ax.plot([budgets[-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10, label="paper")
         ax.set(title=f"vocabulary {vocab}", xlabel="time budget (s)",
@@ -178,5 +263,7 @@ def closed_loop_summary(result_paths: Sequence[Path], budget_s: float, out_tsv: 
     with atomic_path(out_markdown) as tmp:
         tmp.write_text(summary_markdown(rows, float(budget_s)))
     plot_success_curves(results, curve)
-    return {f"{r['decoder']}.{r['controller']}.{r['strategy']}.vocab{r['vocab']}.success":
-            r["success_rate"] for r in rows if r["subject"] == "mean"}
+    return {f"{r['decoder']}.{r['controller']}.{r['strategy']}"
+            + (f".adapt{r['adaptation_db']:g}" if r["adaptation_db"] else "")
+            + f".vocab{r['vocab']}.success": r["success_rate"]
+            for r in rows if r["subject"] == "mean"}
