@@ -168,10 +168,21 @@ class WorkflowPaths:
     def retarget_summary(self) -> Path:
         return self.motion_dir / "retarget_summary.tsv"
 
+    @property
+    def library_summary(self) -> Path:
+        """Per keyword its recorded (train / held-out) and synthetic clips; the per-clip
+        provenance table is ``library_clips.tsv`` beside it."""
+        return self.motion_dir / "library_summary.tsv"
+
+    @property
+    def library_clips_table(self) -> Path:
+        return self.motion_dir / "library_clips.tsv"
+
     def motion_targets(self, clips: list[str]) -> list[Path]:
-        """Final motion outputs: robot clips, per-clip metrics and figures, the summary."""
+        """Final motion outputs: robot clips, per-clip metrics and figures, the summaries."""
         return ([self.robot_clip(c) for c in clips] + [self.retarget_metrics(c) for c in clips]
-                + [self.retarget_figure(c) for c in clips] + [self.retarget_summary])
+                + [self.retarget_figure(c) for c in clips]
+                + [self.retarget_summary, self.library_summary, self.library_clips_table])
 
     # --- motion generation (keyword → human motion → robot) ----------------------------------
     @property
@@ -203,6 +214,11 @@ class WorkflowPaths:
         return self.motion_dir / "generation_eval.tsv"
 
     @property
+    def judge_eval(self) -> Path:
+        """The judge on the held-out library clips (.tsv per clip; .md and .json beside it)."""
+        return self.motion_dir / "judge_eval.tsv"
+
+    @property
     def generation_report(self) -> Path:
         """Report fragment of the generation stage (a strip per keyword + the eval table)."""
         return self.motion_dir / "report_generation"
@@ -210,7 +226,8 @@ class WorkflowPaths:
     def generation_targets(self, names: list[str]) -> list[Path]:
         """Final generation outputs: generated human and robot clips, the evaluation table."""
         return ([self.generated_clip(n) for n in names]
-                + [self.robot_generated_clip(n) for n in names] + [self.generation_eval])
+                + [self.robot_generated_clip(n) for n in names] + [self.generation_eval,
+                                                                   self.judge_eval])
 
     # --- control ------------------------------------------------------------------------------
     @property

@@ -454,6 +454,19 @@ properties:
     default: {}
     additionalProperties: false
     properties:
+      model:
+        description: >
+          The tokenizer, LM and judge: release (the models committed under resources/motion/,
+          trained by the pipeline on the mixed motion-capture + synthetic library; installed into
+          results/motion/model/ and re-evaluated in the DAG, no training, no data needed) or train
+          (trained in the DAG on this run's library at the preset's budget).
+        type: string
+        enum: [release, train]
+        default: release
+      release_dir:
+        description: Folder of the motion release (tokenizer/lm/judge .pt + .json, manifest.json); null → resources/motion of the repository.
+        type: [string, "null"]
+        default: null
       source:
         description: >
           Where human clips come from: the built-in synthetic library (written as AMASS npz under
@@ -462,6 +475,75 @@ properties:
         type: string
         enum: [synthetic, amass, bvh]
         default: synthetic
+      sources:
+        description: >
+          The motion library's sources (e2h.motion.sources): a list of the synthetic generator
+          ({kind: synthetic}) and any number of BVH folders / AMASS roots, each with an index TSV
+          (file, keyword; or content mapped to keywords by content_keywords; style). Recorded
+          clips are used for every keyword they have; the synthetic generator, where listed,
+          fills only the keywords without recorded clips. null → the one source of
+          motion.source and its amass_* / bvh_* keys. results/motion/library_summary.tsv lists
+          per keyword its recorded and synthetic clips.
+        type: [array, "null"]
+        default: null
+        items:
+          type: object
+          additionalProperties: false
+          properties:
+            kind:
+              description: synthetic (the procedural library), bvh (a BVH folder) or amass (AMASS npz files).
+              type: string
+              enum: [synthetic, bvh, amass]
+              default: bvh
+            name:
+              description: "The source's name in the clips' provenance and names (bvh/amass clips are <name>_<file stem>); null → synthetic, or the root folder's name."
+              type: [string, "null"]
+              default: null
+            root:
+              description: Folder of the source's files (bvh, amass).
+              type: [string, "null"]
+              default: null
+            index:
+              description: "TSV with a file column (relative to root) and the keyword (or content) column; null → <root>/INDEX.tsv (amass without one → globs). Rows without a keyword are not used."
+              type: [string, "null"]
+              default: null
+            keyword_column: {description: Index column holding a clip's motion keyword., type: string, default: keyword}
+            content_column: {description: Index column holding a clip's content (what the take shows; Bandai's walk, dash, bye ...)., type: string, default: content}
+            content_keywords:
+              description: "Content → motion keyword (e.g. {dash: running, bye: waving}); when given it replaces the keyword column and contents it does not name are not used."
+              type: object
+              additionalProperties: {type: string}
+              default: {}
+            style_column: {description: Index column holding a clip's style (provenance; e.g. Bandai's 15 styles)., type: string, default: style}
+            globs:
+              description: "amass without an index: keyword → file glob(s) relative to root, like motion.amass_keywords."
+              type: object
+              additionalProperties:
+                oneOf:
+                  - {type: string}
+                  - {type: array, items: {type: string}, minItems: 1}
+              default: {}
+            convention: {description: BVH joint naming convention (as motion.bvh_convention)., type: string, enum: [auto, cmu, bandai, mixamo], default: auto}
+            joint_map:
+              description: BVH joint name → SMPL joint name; overrides convention.
+              type: [object, "null"]
+              additionalProperties: {type: string}
+              default: null
+            stature_m: {description: Stature the BVH bodies are scaled to (as motion.bvh_stature_m)., type: number, minimum: 0.5, maximum: 2.5, default: 1.55}
+            up_axis: {description: Up axis of the BVH files., type: string, enum: [y, z], default: y}
+            held_out:
+              description: >
+                The split by take: all (every clip is held out, e.g. the 7 CMU clips), none (every
+                clip trains) or a list of values of the held_out_by column whose clips are held out
+                (e.g. Bandai styles); held-out clips are never trained on. null → the clips are split
+                by motion.features.library_train_fraction.
+              oneOf:
+                - {type: "null"}
+                - {type: string, enum: [all, none]}
+                - {type: array, items: {type: string}}
+              default: null
+            held_out_by: {description: Index column whose values held_out lists (style, file, content ...)., type: string, default: style}
+            licence: {description: "The data's licence, recorded in a motion release's manifest (e.g. CC BY-NC 4.0); null → see the source's LICENSE / SOURCE.md.", type: [string, "null"], default: null}
       keywords:
         description: >
           Only clips of these keywords (AMASS/BVH sources; the synthetic library uses
@@ -496,8 +578,17 @@ properties:
         description: TSV with columns file, keyword (like INDEX.tsv); null → <bvh_root>/INDEX.tsv.
         type: [string, "null"]
         default: null
+      bvh_convention:
+        description: >
+          Joint naming convention of the BVH files: auto (chosen per file from its joint names),
+          cmu (Hips, LHipJoint, LeftUpLeg, ..., Neck1), bandai (joint_Root, Hips, UpperLeg_L,
+          ...) or mixamo (mixamorig:Hips, mixamorig:LeftUpLeg, ...; any namespace prefix);
+          e2h.motion.conventions. A file matching none stops naming the joints it lacks.
+        type: string
+        enum: [auto, cmu, bandai, mixamo]
+        default: auto
       bvh_joint_map:
-        description: BVH joint name → SMPL joint name; null uses the built-in CMU map.
+        description: BVH joint name → SMPL joint name; overrides bvh_convention; null uses the convention's map.
         type: [object, "null"]
         additionalProperties: {type: string}
         default: null
@@ -572,7 +663,9 @@ properties:
         additionalProperties: false
         properties:
           train_variations_per_keyword: {description: Synthetic training clips per keyword drawn for the generation models (their own seed stream; never the library's clips)., type: integer, minimum: 0, maximum: 500, default: 12}
-          library_train_fraction: {description: Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training; the rest are the held-out evaluation set., type: number, minimum: 0, maximum: 0.95, default: 0.0}
+          library_train_fraction: {description: "Fraction of each keyword's library clips (e.g. AMASS/BVH) added to training, for clips whose source has no held_out split (motion.sources[].held_out decides the others, by take); the rest are the held-out evaluation set.", type: number, minimum: 0, maximum: 0.95, default: 0.0}
+          max_clip_s: {description: Library training clips longer than this are cut into equal consecutive segments (seconds)., type: number, minimum: 1, maximum: 600, default: 10.0}
+          generator_synthetic: {description: "Which synthetic training clips the tokenizer and the LM learn from: fill (only for keywords without recorded training clips, so the generator learns recorded motion where there is some) or all. The judge learns from every training clip.", type: string, enum: [fill, all], default: fill}
       tokenizer:
         description: The VQ-VAE motion tokenizer (1-D conv, x4 temporal down-sampling, EMA codebook; e2h.motion.generate.tokenizer).
         type: object
