@@ -232,6 +232,31 @@ properties:
                 maximum: 1
                 default: 0.25
               trial_jitter: {description: Lognormal sigma of the per-trial pattern gain., type: number, minimum: 0, default: 0.3}
+              keyword_groups:
+                description: >
+                  Groups of keywords whose patterns share shared_fraction of their draws (the
+                  source mixing of every band, the band amplitudes, the evoked topography and
+                  waveform), so that words naming similar movements are confusable. Group name →
+                  words; a word may be in one group only; words that are not vocabulary words are
+                  ignored, vocabulary words in no group keep independent patterns.
+                type: object
+                additionalProperties:
+                  type: array
+                  items: {type: string}
+                  uniqueItems: true
+                default:
+                  locomotion: [running, walking, skipping, hopping, marching, crawling, climbing, swimming]
+                  arm_gestures: [waving, clapping, punching, throwing, battle, cowboy]
+                  whole_body: [jumping, dancing, kicking, squatting, turning, sitting, bowing, stretching, spinning, lunging]
+              shared_fraction:
+                description: >
+                  Share of a grouped keyword's pattern draws that is common to its group: two words
+                  of a group have patterns correlated by this (0 = every keyword independent, 1 =
+                  the words of a group are indistinguishable).
+                type: number
+                minimum: 0
+                maximum: 1
+                default: 0.0
 
   preprocess:
     description: EEG preprocessing (bad channels, line noise, re-reference, ICA + ICLabel, band-pass).
@@ -337,7 +362,8 @@ properties:
             type: string
             enum: [covariance, power]
             default: covariance
-          n_filters: {description: "Spatial filters of the covariance tokeniser (shared across bands; seeded with the task-vs-baseline eigenvectors).", type: integer, minimum: 1, maximum: 512, default: 16}
+          n_filters: {description: "Spatial filters of the covariance tokeniser (shared across bands; seeded as filter_init says).", type: integer, minimum: 1, maximum: 512, default: 16}
+          filter_init: {description: "Seeds of the covariance tokeniser's spatial filters, from the fold's training trials: task = eigenvectors of the whitened window covariance from both ends of its spectrum (power the task adds over the baseline, power it suppresses); class = one-vs-rest CSP directions of each class against all, in the whitened space, by |log eigenvalue|; mixed = half task, half class.", type: string, enum: [task, class, mixed], default: mixed}
           whitening_shrinkage: {description: "Ridge added to the whitening covariance, as a share of its mean eigenvalue.", type: number, minimum: 0, maximum: 1, default: 0.001}
           pooling: {description: "How band tokens reach the head: flatten (keeps which band is which) or mean.", type: string, enum: [flatten, mean], default: flatten}
           d_model: {description: "Token width (paper 512).", type: integer, minimum: 4, maximum: 4096, default: 512}

@@ -3,13 +3,15 @@
 Tokenisation is over frequency bands, by one of two spatial encoders (``tokenizer``):
 
 * ``"covariance"`` (default): input ``x`` (batch, n_bands, n_chans, n_chans), each band's
-  wavelet covariance, whitened by the baseline (:class:`CovarianceWhitener`). The spatial
+  wavelet covariance, whitened by the baseline (:class:`CovarianceWhitener`, with a noise floor
+  added to both). The spatial
   encoder is ``n_filters`` spatial filters ``W`` (a convolution across channels, shared across
   bands) applied to the band's complex wavelet coefficients; the power of filter f in band b
   is ``w_fᵀ C_b w_f``, and its log (BatchNorm-ed) is linearly mapped to a ``d_model`` token.
   Filtering *before* taking power is what lets the encoder find sources whose topography is
   mixed with stronger background at every electrode: per-channel power cannot (see
-  ``"power"``). ``W`` starts from the task-vs-baseline eigenvectors when given (``init_filters``).
+  ``"power"``). ``W`` starts from the task-vs-baseline eigenvectors of both ends of the
+  spectrum (power the task adds, power it suppresses) when given (``init_filters``).
 * ``"power"`` (the paper's literal e ∈ R^{N×D}): standardised log band power (batch, n_chans,
   n_bands[, n_times]); a convolution whose kernel spans every channel (and, as input channels,
   every time bin) maps each band's channel vector to a token.
@@ -152,22 +154,26 @@ class BandConformer(nn.Module):
         log_power = torch.log(power.clamp_min(1e-8)).flatten(1)
         return self.power_norm(log_power).reshape(len(power), self.n_bands, -1)
 
-    def log_power_from_coefficients(self, analytic: torch.Tensor,
-                                    whitening: torch.Tensor) -> torch.Tensor:
-        """Inference without covariances: (B, C, D, T) complex wavelet coefficients and the
-        fitted whitening (D, C, C) → the same (B, D, F) as :meth:`filter_log_power` (eval
+    def log_power_from_coefficients(self, analytic: torch.Tensor, whitening: torch.Tensor,
+                                    ridge: torch.Tensor | None = None) -> torch.Tensor:
+        """Inference without covariances: (B, C, D, T) complex wavelet coefficients, the
+        fitted whitening (D, C, C) and noise floor (D,) (``CovarianceWhitener``'s
+        ``inverse_sqrt_``, ``ridge_``) → the same (B, D, F) as :meth:`filter_log_power` (eval
         mode). The whitening is folded into per-band filters, F·C·T work per band instead of
-        C²·T for the covariance."""
+        C²·T for the covariance; the floor r adds r·|filter|² to each filter's power."""
         filters = torch.einsum("fc,dce->dfe", self.filters, whitening)  # (D, F, C)
         by_band = analytic.permute(0, 2, 1, 3)  # (B, D, C, T)
         # Real matmuls on the real and imaginary parts: faster than complex einsum on CPU.
         power = ((filters @ by_band.real) ** 2 + (filters @ by_band.imag) ** 2).mean(dim=-1)
+        if ridge is not None:
+            power = power + ridge[:, None] * (filters ** 2).sum(dim=-1)
         return self._normalised_log(power)
 
-    def forward_from_coefficients(self, analytic: torch.Tensor,
-                                  whitening: torch.Tensor) -> torch.Tensor:
+    def forward_from_coefficients(self, analytic: torch.Tensor, whitening: torch.Tensor,
+                                  ridge: torch.Tensor | None = None) -> torch.Tensor:
         """Logits from wavelet coefficients (see :meth:`log_power_from_coefficients`)."""
-        tokens = self._project_tokens(self.log_power_from_coefficients(analytic, whitening))
+        tokens = self._project_tokens(self.log_power_from_coefficients(analytic, whitening,
+                                                                       ridge))
         return self.head(self._run_blocks(tokens)[1])
 
     def _project_tokens(self, log_power: torch.Tensor) -> torch.Tensor:

@@ -32,7 +32,7 @@ def conformer(spec: DecoderSpec, inputs: np.ndarray, n_outputs: int, sfreq: floa
         n_filters = min(int(c.n_filters), inputs.shape[-1])
         init = None
         if isinstance(scaler, CovarianceWhitener):
-            init = torch.from_numpy(scaler.initial_filters(n_filters))
+            init = torch.from_numpy(scaler.initial_filters(n_filters, c.filter_init))
         return BandConformer(inputs.shape[-1], inputs.shape[1], n_outputs,
                              tokenizer="covariance", n_filters=n_filters, init_filters=init,
                              **common)

@@ -36,6 +36,7 @@ class ConformerSettings:
 
     tokenizer: str = "covariance"
     n_filters: int = 16
+    filter_init: str = "mixed"
     whitening_shrinkage: float = 0.001
     pooling: str = "flatten"
     d_model: int = 512

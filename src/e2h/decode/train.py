@@ -68,7 +68,7 @@ def _fit_predict(spec: DecoderSpec, inputs: np.ndarray, y: np.ndarray, fold: Fol
                  n_classes: int, sfreq: float, settings: DecoderSettings, seed: int):
     """Fit on the fold's training part; return (test probabilities, history, best epoch)."""
     if spec.neural:
-        scaler = input_scaler(spec, settings).fit(inputs[fold.train])
+        scaler = input_scaler(spec, settings).fit(inputs[fold.train], y[fold.train])
         train_x = scaler.transform(inputs[fold.train])
         torch.manual_seed(seed)  # the initial weights come from the fold's seed too
         model = build_neural(spec, train_x, n_classes, sfreq, settings, scaler)
@@ -157,7 +157,7 @@ def fit_final(features: FeatureSet | Path | str, decoder: str, vocab: str,
     keep, keywords, y, inputs = _vocab_arrays(features, spec, vocab, settings, subset6)
     seed = int(seed)
     if spec.neural:
-        scaler = input_scaler(spec, settings).fit(inputs)
+        scaler = input_scaler(spec, settings).fit(inputs, y)
         train_x = scaler.transform(inputs)
         torch.manual_seed(seed)
         model = build_neural(spec, train_x, len(keywords), features.epochs_sfreq, settings,
@@ -203,7 +203,7 @@ def inference_seconds(features: FeatureSet | Path | str, decoder: str, vocab: st
     _, keywords, y, inputs = _vocab_arrays(features, spec, vocab, settings, subset6)
     one = inputs[:1]
     if spec.neural:
-        scaler = input_scaler(spec, settings).fit(inputs)
+        scaler = input_scaler(spec, settings).fit(inputs, y)
         model = build_neural(spec, scaler.transform(inputs), len(keywords),
                              features.epochs_sfreq, settings, scaler)
         if state is not None:

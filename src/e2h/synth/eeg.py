@@ -17,7 +17,10 @@ sensor         white sensor noise per channel
 task           the keyword pattern in the silent-speech window: per keyword and band a fixed
                topography (a mixture of ``n_task_sources`` left-dominant language/motor dipoles)
                carrying band-limited noise, plus a small phase-locked (evoked) waveform with its
-               own topography; per-trial lognormal gain; amplitude set by the subject's SNR
+               own topography; per-trial lognormal gain; amplitude set by the subject's SNR.
+               Keywords of a group (``keyword_groups``) share ``shared_fraction`` of their
+               pattern draws (mixing, band amplitudes, evoked topography and waveform), so
+               they are confusable
 blink          frontal, 100–200 µV, ~0.4 s (topography falls off with distance from the eyes)
 saccade        horizontal eye movements: antisymmetric left/right frontal steps
 muscle         20–100 Hz bursts at left/right temporal sites
@@ -128,6 +131,8 @@ class SubjectModel:
     evoked_waveforms: np.ndarray  # (K, n_speech_samples), unit RMS
     snr_db: float
     signal_gain_uv: float
+    keyword_groups: np.ndarray  # (K,) int: group number per keyword (-1: in no group)
+    shared_fraction: float  # share of the pattern draws common to a group (0: independent)
     artefact_topos: dict[str, np.ndarray]  # name -> (n_ch,), peak |value| 1
     line_amp: np.ndarray  # (n_ch,) µV
     line_phase: np.ndarray  # (n_ch,) rad
@@ -152,5 +157,9 @@ class SubjectModel:
             "task_source_positions_m": self.task_positions.round(4).tolist(),
             "bands_hz": self.spec.bands.tolist(),
             "keywords": list(self.keywords),
+            "keyword_groups": {k: (list(self.spec.signal.keyword_groups)[g] if g >= 0 else None)
+                               for k, g in zip(self.keywords, self.keyword_groups.tolist(),
+                                               strict=True)},
+            "shared_fraction": self.shared_fraction,
         }
 

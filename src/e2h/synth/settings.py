@@ -3,6 +3,7 @@ synthetic keyword motion library (the embedded default's data)."""
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 
 from e2h.settings import section
@@ -50,6 +51,17 @@ class ArtefactSettings:
     n_bad_channels: int = 2
 
 
+# Keywords that share part of their pattern (``synth.eeg.signal.keyword_groups``): the 24
+# default words by the kind of movement they name.
+DEFAULT_KEYWORD_GROUPS: dict[str, tuple[str, ...]] = {
+    "locomotion": ("running", "walking", "skipping", "hopping", "marching", "crawling",
+                   "climbing", "swimming"),
+    "arm_gestures": ("waving", "clapping", "punching", "throwing", "battle", "cowboy"),
+    "whole_body": ("jumping", "dancing", "kicking", "squatting", "turning", "sitting",
+                   "bowing", "stretching", "spinning", "lunging"),
+}
+
+
 @dataclass(frozen=True, kw_only=True)
 class SignalSettings:
     """The keyword pattern in the silent-speech window (``synth.eeg.signal``)."""
@@ -59,6 +71,9 @@ class SignalSettings:
     bands_hz: tuple[tuple[float, float], ...] = ((4, 8), (8, 13), (13, 30), (30, 45))
     evoked_fraction: float = 0.25
     trial_jitter: float = 0.3
+    keyword_groups: Mapping[str, tuple[str, ...]] = field(
+        default_factory=lambda: dict(DEFAULT_KEYWORD_GROUPS))
+    shared_fraction: float = 0.0
 
 
 @section("synth.eeg")

@@ -6,6 +6,7 @@ amplitudes; then the background is scaled to ``rms_uv`` and the pattern to the s
 
 from __future__ import annotations
 
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 import mne
@@ -13,10 +14,12 @@ import numpy as np
 import scipy.fft as sfft
 from scipy.signal.windows import tukey
 
+from e2h.config import ConfigError
 from e2h.synth.eeg import SUBJECT_STREAM, SubjectModel, SynthEEGSpec, rng_for
 from e2h.synth.render import powerlaw_sources, render_alpha, render_beta, render_sensor
 
 _CALIBRATION_S = 60.0
+GROUP_STREAM = 2  # the keyword groups' shared pattern draws: rng_for(seed, subject, 0, 2)
 _EYES = np.array([[-0.032, 0.095, -0.03], [0.032, 0.095, -0.03]])  # m, head coordinates
 _TEMPORAL = np.array([[-0.078, 0.005, 0.0], [0.078, 0.005, 0.0]])
 
@@ -86,6 +89,59 @@ def _evoked_waveform(n: int, sfreq: float, rng: np.random.Generator) -> np.ndarr
     return wave / np.sqrt(np.mean(wave**2))
 
 
+def keyword_group_index(keywords: Sequence[str],
+                        groups: Mapping[str, Sequence[str]]) -> np.ndarray:
+    """(K,) int: the group of each keyword, numbered in the order of ``groups``; a keyword in
+    no group is -1. Words of a group that are not among ``keywords`` are ignored.
+
+    Raises:
+        ConfigError: a keyword is listed in two groups.
+    """
+    index = np.full(len(keywords), -1)
+    position = {k: i for i, k in enumerate(keywords)}
+    for number, (name, members) in enumerate(groups.items()):
+        for word in members:
+            if word not in position:
+                continue
+            if index[position[word]] >= 0:
+                raise ConfigError(f"config key synth.eeg.signal.keyword_groups: {word!r} is in "
+                                  f"two groups ({name!r} and another)")
+            index[position[word]] = number
+    return index
+
+
+def _share_within_groups(groups: np.ndarray, shared: float, mixing: np.ndarray,
+                         band_amps: np.ndarray, evoked_mixing: np.ndarray,
+                         evoked_waveforms: np.ndarray, sfreq: float,
+                         rng: np.random.Generator):
+    """Mix a per-group draw into each grouped keyword's own: ``√s·group + √(1−s)·own`` for the
+    source mixing of every band and of the evoked response and for the evoked waveform,
+    ``√(s·group² + (1−s)·own²)`` for the band amplitudes (s = ``shared``). Two keywords of a
+    group then have pattern draws correlated by s (s = 1: the same pattern); ungrouped keywords
+    and s = 0 keep their own draws unchanged. The group draws come from their own stream
+    (``rng``), so s changes nothing else about the subject."""
+    if shared <= 0.0 or not (groups >= 0).any():
+        return mixing, band_amps, evoked_mixing, evoked_waveforms
+    n_groups = int(groups.max()) + 1
+    group_mixing = rng.standard_normal((n_groups,) + mixing.shape[1:])
+    group_amps = rng.gamma(2.0, 1.0, size=(n_groups, band_amps.shape[1]))
+    group_evoked = rng.standard_normal((n_groups, evoked_mixing.shape[1]))
+    group_waves = np.stack([_evoked_waveform(evoked_waveforms.shape[1], sfreq, rng)
+                            for _ in range(n_groups)])
+    grouped = groups >= 0
+    g = groups[grouped]
+    a, b = np.sqrt(shared), np.sqrt(1.0 - shared)
+    mixing, band_amps = mixing.copy(), band_amps.copy()
+    evoked_mixing, evoked_waveforms = evoked_mixing.copy(), evoked_waveforms.copy()
+    mixing[grouped] = a * group_mixing[g] + b * mixing[grouped]
+    band_amps[grouped] = np.sqrt(shared * group_amps[g] ** 2
+                                 + (1.0 - shared) * band_amps[grouped] ** 2)
+    evoked_mixing[grouped] = a * group_evoked[g] + b * evoked_mixing[grouped]
+    waves = a * group_waves[g] + b * evoked_waveforms[grouped]
+    evoked_waveforms[grouped] = waves / np.sqrt(np.mean(waves ** 2, axis=1, keepdims=True))
+    return mixing, band_amps, evoked_mixing, evoked_waveforms
+
+
 def build_subject_model(spec: SynthEEGSpec, subject: str, index: int) -> SubjectModel:
     """Draw every subject-level random choice from ``(seed, index)``."""
     rng = rng_for(spec.seed, index, SUBJECT_STREAM)
@@ -119,13 +175,18 @@ def build_subject_model(spec: SynthEEGSpec, subject: str, index: int) -> Subject
     task_topos = _dipole_topos(gain, src_pos, centre, task_picks, rng)  # (n_task, n_ch)
     n_kw, n_bands = len(spec.keywords), len(spec.bands)
     mixing = rng.standard_normal((n_kw, n_bands, n_task))
-    band_topos = _unit_rms(np.einsum("kbj,jc->kbc", mixing, task_topos))
     band_amps = rng.gamma(2.0, 1.0, size=(n_kw, n_bands))
-    band_amps /= np.sqrt((band_amps**2).sum(axis=1, keepdims=True))
-    evoked_topos = _unit_rms(rng.standard_normal((n_kw, n_task)) @ task_topos)
+    evoked_mixing = rng.standard_normal((n_kw, n_task))
     n_speech = int(round(float(spec.protocol.speech_s) * spec.sfreq))
     evoked_waveforms = np.stack([_evoked_waveform(n_speech, spec.sfreq, rng)
                                  for _ in range(n_kw)])
+    groups = keyword_group_index(spec.keywords, sig.keyword_groups)
+    mixing, band_amps, evoked_mixing, evoked_waveforms = _share_within_groups(
+        groups, float(sig.shared_fraction), mixing, band_amps, evoked_mixing, evoked_waveforms,
+        spec.sfreq, rng_for(spec.seed, index, SUBJECT_STREAM, GROUP_STREAM))
+    band_topos = _unit_rms(np.einsum("kbj,jc->kbc", mixing, task_topos))
+    band_amps /= np.sqrt((band_amps**2).sum(axis=1, keepdims=True))
+    evoked_topos = _unit_rms(evoked_mixing @ task_topos)
 
     n_bad = int(spec.artefacts.n_bad_channels)
     bad_idx = rng.choice(spec.n_channels, size=n_bad, replace=False)
@@ -142,6 +203,7 @@ def build_subject_model(spec: SynthEEGSpec, subject: str, index: int) -> Subject
         task_positions=src_pos[task_picks], band_topos=band_topos, band_amps=band_amps,
         evoked_topos=evoked_topos, evoked_waveforms=evoked_waveforms,
         snr_db=float(rng.uniform(*sig.snr_db_range)), signal_gain_uv=1.0,
+        keyword_groups=groups, shared_fraction=float(sig.shared_fraction),
         artefact_topos=_artefact_topographies(ch_pos), line_amp=line_amp,
         line_phase=line_phase, bad_channels=bad_channels,
     )

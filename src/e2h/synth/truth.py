@@ -55,6 +55,7 @@ def write_truth(folder: Path, subject: str, model: SubjectModel, truth: dict[str
         ch_pos=model.ch_pos, bands_hz=model.spec.bands, band_topographies=model.band_topos,
         band_amplitudes=model.band_amps, evoked_topographies=model.evoked_topos,
         evoked_waveforms=model.evoked_waveforms, signal_gain_uv=model.signal_gain_uv,
+        keyword_groups=model.keyword_groups, shared_fraction=model.shared_fraction,
         **{f"artefact_topography_{k}": v for k, v in model.artefact_topos.items()},
     )
     pd.DataFrame(artefacts).reindex(columns=ARTEFACT_COLUMNS).to_csv(
