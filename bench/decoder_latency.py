@@ -62,6 +62,7 @@ def main() -> None:
     trial = rng.standard_normal((1, n_chans, n_raw)) * 20.0
     mean, scale = np.zeros((1, n_chans, len(freqs))), np.ones((1, n_chans, len(freqs)))
     whitening = torch.eye(n_chans).expand(len(freqs), -1, -1).contiguous()
+    ridge = torch.full((len(freqs),), 1e-3)
     for name, model in models.items():
         n_params = sum(p.numel() for p in model.parameters())
         stages = {"decimate": [], "wavelet": [], "conformer": [], "total": []}
@@ -74,7 +75,7 @@ def main() -> None:
                     z = W.morlet_analytic_fft(x, sfreq / decim, freqs, feat["n_cycles"])
                     z = torch.from_numpy(np.ascontiguousarray(z[..., pad_dec:-pad_dec]))
                     t2 = time.perf_counter()
-                    torch.softmax(model.forward_from_coefficients(z, whitening), dim=1)
+                    torch.softmax(model.forward_from_coefficients(z, whitening, ridge), dim=1)
                 else:
                     e = W.wavelet_features(x, sfreq / decim, freqs, feat["n_cycles"], pad_dec)
                     t2 = time.perf_counter()

@@ -82,14 +82,14 @@ def test_inference_from_coefficients_equals_the_covariance_path():
     analytic = (rng.standard_normal((3, 6, 4, 50)) + 1j * rng.standard_normal((3, 6, 4, 50)))
     rest = band_covariances(rng.standard_normal((3, 6, 4, 50)) + 0j)
     cov = band_covariances(analytic.astype(np.complex64))
-    whitener = CovarianceWhitener().fit(np.stack([cov, rest], axis=1))
+    whitener = CovarianceWhitener(shrinkage=0.1).fit(np.stack([cov, rest], axis=1))
     model = BandConformer(6, 4, 3, d_model=16, n_heads=2, ffn_dim=32, n_blocks=1,
                           tokenizer="covariance", n_filters=3, pooling="flatten").eval()
     with torch.no_grad():
         via_cov = model(torch.from_numpy(whitener.transform(np.stack([cov, rest], axis=1))))
         via_coefficients = model.forward_from_coefficients(
             torch.from_numpy(analytic.astype(np.complex64)),
-            torch.from_numpy(whitener.inverse_sqrt_))
+            torch.from_numpy(whitener.inverse_sqrt_), torch.from_numpy(whitener.ridge_))
     torch.testing.assert_close(via_coefficients, via_cov, rtol=1e-3, atol=1e-4)
 
 
@@ -230,9 +230,9 @@ def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_sub
     cls = getattr(scalers, scaler)
     original = cls.fit
 
-    def spy(self, X):
-        fitted.append(X.copy())
-        return original(self, X)
+    def spy(self, X, y=None):
+        fitted.append((X.copy(), None if y is None else y.copy()))
+        return original(self, X, y)
 
     monkeypatch.setattr(cls, "fit", spy)
     _cross_validate(easy_features, decoder, "24", cfg, epochs=1)
@@ -240,8 +240,14 @@ def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_sub
                        cfg["decoder"]["split"], cfg["decoder"]["val_fraction"], cfg["seed"])
     assert len(fitted) == len(folds)
     inputs = decoder_inputs(easy_features, decoder_spec(decoder), _decoder_settings(cfg))
-    for X, fold in zip(fitted, folds, strict=True):
-        np.testing.assert_array_equal(X, inputs[fold.train])
+    min_val = cfg["decoder"]["train"]["min_val_trials"]
+    for (X, y), fold in zip(fitted, folds, strict=True):
+        # Training trials only (with the validation trials where too few to stop on).
+        train = fold.train if len(fold.val) >= min_val else np.sort(
+            np.concatenate([fold.train, fold.val]))
+        np.testing.assert_array_equal(X, inputs[train])
+        np.testing.assert_array_equal(y, easy_features.y[train])
+        assert not np.isin(train, fold.test).any()
 
 
 def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeypatch):

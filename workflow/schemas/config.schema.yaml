@@ -440,8 +440,10 @@ properties:
           warmup_steps: {description: "Linear warm-up steps (paper 500).", type: integer, minimum: 0, default: 500}
           final_lr: {description: "Learning rate reached by the linear decay at the last step (paper 1e-6).", type: number, minimum: 0, default: 1.0e-6}
           batch_size: {description: "Trials per batch (paper 256).", type: integer, minimum: 2, maximum: 65536, default: 256}
+          min_batches_per_epoch: {description: "Smaller batches where the training trials would make fewer than this many (30 trials in batches of 32 would be one optimiser step per epoch); 1 = always batch_size.", type: integer, minimum: 1, maximum: 1000, default: 4}
           epochs: {description: "Maximum epochs (paper 100).", type: integer, minimum: 1, maximum: 10000, default: 100}
           patience: {description: "Early stopping: epochs without a lower validation loss.", type: integer, minimum: 1, maximum: 10000, default: 15}
+          min_val_trials: {description: "Early stopping only on at least this many validation trials; a fold with fewer (a real recording of 45 trials has ~5) trains on them too, for `epochs` epochs. 0 = always stop early on the validation trials there are.", type: integer, minimum: 0, maximum: 100000, default: 20}
 
   tracking:
     type: object

@@ -1,9 +1,11 @@
 """Training and inference of the neural decoders (the Conformers, EEGNet).
 
 AdamW (lr, weight decay), linear warm-up over ``warmup_steps`` then linear decay to
-``final_lr`` at the last step, batches of ``batch_size``, at most ``epochs`` epochs, early
-stopping after ``patience`` epochs without a lower validation loss (the best epoch's weights are
-kept). Every random choice (initial weights, batch order, band masks) comes from the seed.
+``final_lr`` at the last step, batches of ``batch_size`` — smaller where the training trials
+would give fewer than ``min_batches_per_epoch`` batches (30 trials in batches of 32 would be one
+optimiser step per epoch) —, at most ``epochs`` epochs, early stopping after ``patience`` epochs
+without a lower validation loss (the best epoch's weights are kept). Every random choice
+(initial weights, batch order, band masks) comes from the seed.
 """
 
 from __future__ import annotations
@@ -38,6 +40,14 @@ def _lr_lambda(warmup: int, total: int, lr: float, final_lr: float):
     return factor
 
 
+def batch_size_for(n_train: int, settings: DecoderSettings) -> int:
+    """``train.batch_size``, or less so that ``n_train`` trials make at least
+    ``train.min_batches_per_epoch`` batches (never below 2: BatchNorm needs two samples)."""
+    cfg = settings.train
+    per_batch = -(-int(n_train) // max(1, int(cfg.min_batches_per_epoch)))
+    return max(2, min(int(cfg.batch_size), per_batch))
+
+
 def train_neural(model: nn.Module, X_train: np.ndarray, y_train: np.ndarray,
                  X_val: np.ndarray | None, y_val: np.ndarray | None,
                  settings: DecoderSettings, seed: int, alpha: float = 1.0, beta: float = 0.0,
@@ -54,7 +64,7 @@ def train_neural(model: nn.Module, X_train: np.ndarray, y_train: np.ndarray,
     masks = torch.Generator().manual_seed(seed + 1)
     model = model.to(device)
     n_epochs = int(epochs or cfg.epochs)
-    batch = int(cfg.batch_size)
+    batch = batch_size_for(len(y_train), settings)
     steps_per_epoch = max(1, -(-len(y_train) // batch))
     optimiser = torch.optim.AdamW(model.parameters(), lr=cfg.lr,
                                   weight_decay=cfg.weight_decay)

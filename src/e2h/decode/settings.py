@@ -96,8 +96,10 @@ class TrainSettings:
     warmup_steps: int = 500
     final_lr: float = 1.0e-6
     batch_size: int = 256
+    min_batches_per_epoch: int = 4
     epochs: int = 100
     patience: int = 15
+    min_val_trials: int = 20
 
 
 @section("decoder")

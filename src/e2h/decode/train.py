@@ -4,8 +4,9 @@
 per trial, predicted by the model of the fold that held it out (columns ``trial_id, session,
 fold, true, predicted, p_<keyword>...``). Inside each fold: the input standardiser is fitted on
 the training trials; neural decoders stop early on a validation set carved from the training
-trials (splits.py; training in neural.py); sklearn decoders fit on training + validation
-trials. ``vocab = "6"`` keeps only the trials of ``subset6`` (``vocabulary.subset6``) and
+trials (splits.py; training in neural.py) — where that set has fewer than
+``decoder.train.min_val_trials`` trials they train on it too, for ``decoder.train.epochs``
+epochs, without early stopping —; sklearn decoders fit on training + validation trials. ``vocab = "6"`` keeps only the trials of ``subset6`` (``vocabulary.subset6``) and
 solves a 6-class problem. Seeds come from ``seed`` (``config["seed"]``, per fold), so the same
 settings give the same predictions. What differs by decoder comes from its
 :class:`~e2h.decode.registry.DecoderSpec`.
@@ -68,14 +69,19 @@ def _fit_predict(spec: DecoderSpec, inputs: np.ndarray, y: np.ndarray, fold: Fol
                  n_classes: int, sfreq: float, settings: DecoderSettings, seed: int):
     """Fit on the fold's training part; return (test probabilities, history, best epoch)."""
     if spec.neural:
-        scaler = input_scaler(spec, settings).fit(inputs[fold.train], y[fold.train])
-        train_x = scaler.transform(inputs[fold.train])
+        train, val = fold.train, fold.val
+        if len(val) < int(settings.train.min_val_trials):
+            # Too few validation trials to stop on: train on them too, for `epochs` epochs.
+            train, val = np.sort(np.concatenate([train, val])), val[:0]
+        scaler = input_scaler(spec, settings).fit(inputs[train], y[train])
+        train_x = scaler.transform(inputs[train])
         torch.manual_seed(seed)  # the initial weights come from the fold's seed too
         model = build_neural(spec, train_x, n_classes, sfreq, settings, scaler)
         alpha, beta = loss_weights(spec, settings)
+        val_x = scaler.transform(inputs[val]) if len(val) else None
         model, history, best_epoch = train_neural(
-            model, train_x, y[fold.train], scaler.transform(inputs[fold.val]), y[fold.val],
-            settings, seed, alpha, beta)
+            model, train_x, y[train], val_x, y[val] if len(val) else None, settings, seed,
+            alpha, beta)
         return predict_proba(model, scaler.transform(inputs[fold.test])), history, best_epoch
     train = np.concatenate([fold.train, fold.val])
     model = build_estimator(spec, n_classes, sfreq, settings, seed).fit(inputs[train], y[train])
