@@ -6,8 +6,9 @@ fold, true, predicted, p_<keyword>...``). Inside each fold: the input standardis
 the training trials; neural decoders stop early on a validation set carved from the training
 trials (splits.py; training in neural.py) — where that set has fewer than
 ``decoder.train.min_val_trials`` trials they train on it too, for ``decoder.train.epochs``
-epochs, without early stopping —; sklearn decoders fit on training + validation trials. ``vocab = "6"`` keeps only the trials of ``subset6`` (``vocabulary.subset6``) and
-solves a 6-class problem. Seeds come from ``seed`` (``config["seed"]``, per fold), so the same
+epochs, without early stopping —; sklearn decoders fit on training + validation trials.
+``vocab = "6"`` keeps only the trials of ``subset6`` (``vocabulary.subset6``) and solves a
+6-class problem. Seeds come from ``seed`` (``config["seed"]``, per fold), so the same
 settings give the same predictions. What differs by decoder comes from its
 :class:`~e2h.decode.registry.DecoderSpec`.
 """
