@@ -145,6 +145,8 @@ def main() -> None:
     parser.add_argument("--subject-seeds", type=int, nargs="+", default=[0])
     parser.add_argument("--decoders", nargs="+", default=["conformer", "fbcsp", "chance"])
     parser.add_argument("--replot", action="store_true")
+    parser.add_argument("--record-only", action="store_true",
+                        help="only make the recordings (features + oracle), score nothing")
     args = parser.parse_args()
     out = args.workdir / "paper_level.tsv"
     if args.replot:
@@ -163,8 +165,12 @@ def main() -> None:
                 folder = args.workdir / cell_name(snr, shared, seed_offset)
                 if not (folder / "results/eeg/sub-01/features.npz").exists():
                     folder = make_recording(args.workdir, snr, shared, seed_offset)
+                if args.record_only:
+                    continue
                 rows += score_cell(folder, snr, shared, seed_offset, args.decoders)
                 pd.DataFrame(rows).to_csv(out, sep="\t", index=False, float_format="%.4f")
+    if args.record_only:
+        return
     table = pd.DataFrame(rows)
     plot(table, args.workdir / "paper_level.png")
     shown = ["snr_db", "shared_fraction", "subject_seed", "vocab", "oracle_top1"] + [
