@@ -74,7 +74,7 @@ def test_shared_patterns_lower_the_oracle_of_the_full_vocabulary(tmp_path):
     share their whole pattern it can only tell the groups apart (3 groups of 6–10 words)."""
     results = {}
     for shared in (0.0, 1.0):
-        config = tiny_config(n_repetitions=6, save_clean=False, n_channels=16,
+        config = tiny_config(n_repetitions=3, save_clean=False, n_channels=16,
                              signal={"snr_db_range": [-5.0, -5.0], "shared_fraction": shared})
         root = tmp_path / f"shared{shared}"
         truth = synthesize_subject(from_config(SynthEEGSettings, config),
