@@ -168,7 +168,7 @@ def main() -> None:
                 if args.record_only:
                     continue
                 rows += score_cell(folder, snr, shared, seed_offset, args.decoders)
-                pd.DataFrame(rows).to_csv(out, sep="\t", index=False, float_format="%.4f")
+                pd.DataFrame(rows).to_csv(out, sep="\t", index=False, float_format="%.6g")
     if args.record_only:
         return
     table = pd.DataFrame(rows)
