@@ -8,11 +8,13 @@ synth:
     n_channels: 64
     sfreq: 250.0
     oracle_folds: 5
-    # A learnable default (bench/learnability_sweep.py, docs/learnability.png): with 20 cues
-    # per word the Conformer reaches ~90 % of what known topographies allow at -15 dB, half of
-    # it at -20 dB, and nothing at the paper-like -25..-31 dB (the paper preset keeps those).
+    # Paper-level (issue 18; bench/paper_level_sweep.py, docs/synth.md): words of a group
+    # (locomotion, arm gestures, whole body) share 75 % of their pattern, and at -21 dB the
+    # Conformer's held-out top-1 of one subject lands between 50.8 / 34.8 % (-20 dB) and
+    # 28.3 / 17.3 % (-22 dB) for 6 / 24 words, near the paper's 41.05 / 28.25 %.
     signal:
-      snr_db_range: [-16.0, -14.0]
+      snr_db_range: [-21.5, -20.5]
+      shared_fraction: 0.75
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
 motion:
   synth:

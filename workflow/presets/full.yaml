@@ -13,6 +13,9 @@ synth:
     # A learnable default (bench/learnability_sweep.py, docs/learnability.png): with 20 cues
     # per word the Conformer reaches ~90 % of what known topographies allow at -15 dB, half of
     # it at -20 dB, and nothing at the paper-like -25..-31 dB (the paper preset keeps those).
+    # Not in step with default.yaml here on purpose: the release policies were trained with
+    # this preset (the EEG signal does not enter control training); default.yaml's
+    # paper-level SNR and shared_fraction (issue 18) are the Quickstart's.
     signal:
       snr_db_range: [-16.0, -14.0]
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
