@@ -36,6 +36,7 @@ class ConformerSettings:
 
     tokenizer: str = "covariance"
     n_filters: int = 16
+    filter_init: str = "mixed"
     whitening_shrinkage: float = 0.001
     pooling: str = "flatten"
     d_model: int = 512
@@ -95,8 +96,10 @@ class TrainSettings:
     warmup_steps: int = 500
     final_lr: float = 1.0e-6
     batch_size: int = 256
+    min_batches_per_epoch: int = 4
     epochs: int = 100
     patience: int = 15
+    min_val_trials: int = 20
 
 
 @section("decoder")
