@@ -70,6 +70,8 @@ def register(subparsers: argparse._SubParsersAction) -> None:
     p.add_argument("--strategies", nargs="+", default=None,
                    help="one episode per strategy (default: live.strategy)")
     p.add_argument("--out-dir", type=Path, required=True)
+    p.add_argument("--hold-s", type=float, default=0.5,
+                   help="seconds the page shows each episode's summary before going on")
     _replay_arguments(p)
     p.set_defaults(func=run_live)
 
@@ -87,7 +89,8 @@ def run_live(args: argparse.Namespace) -> int:
         metrics = live_episodes(config, args.subject, args.out_dir,
                                 args.strategies or [settings.strategy], replay=args.replay,
                                 intent=args.intent, interval_s=args.interval_s,
-                                max_trials=args.max_trials, faults=_faults(args))
+                                max_trials=args.max_trials, faults=_faults(args),
+                                hold_s=args.hold_s)
         log_run(config, RunKey("live", subject=args.subject, vocab=settings.vocab),
                 params=as_dict(settings) | {"replay": args.replay or "", "intent": args.intent},
                 metrics=metrics, artifacts=sorted(args.out_dir.glob("*.tsv"))

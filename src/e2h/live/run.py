@@ -87,10 +87,11 @@ def stop_player(player: subprocess.Popen | None) -> None:
 
 def live_episodes(config: Mapping[str, Any], subject: str, out_dir: Path,
                   strategies: Sequence[str], replay: str | None, intent: str | None,
-                  interval_s: float, max_trials: int | None, faults: Faults
-                  ) -> dict[str, float]:
+                  interval_s: float, max_trials: int | None, faults: Faults,
+                  hold_s: float = 0.5) -> dict[str, float]:
     """One episode per strategy (each on a fresh replay when ``replay`` names a recording);
-    writes the session outputs under ``out_dir``; returns the MLflow metrics."""
+    the page shows each episode's summary for ``hold_s`` s; writes the session outputs under
+    ``out_dir``; returns the MLflow metrics."""
     out_dir.mkdir(parents=True, exist_ok=True)
     lsl_config = write_lsl_config(out_dir)
     os.environ.setdefault(LSL_CONFIG_ENV, str(lsl_config))  # before liblsl loads
@@ -112,7 +113,7 @@ def live_episodes(config: Mapping[str, Any], subject: str, out_dir: Path,
                 episode = loop.run_episode(strategy, closed.budget_s)
                 episodes.append(episode)
                 agreement += offline_agreement(loop, config, subject, episode)
-                time.sleep(0.5)  # let the page show the summary to a watcher
+                time.sleep(hold_s)  # let the page show the summary to a watcher
         finally:
             stop_player(player)
     paths = write_session(out_dir, episodes)
