@@ -138,14 +138,15 @@ def test_closed_loop_section_renders_in_headless_chromium(tiny_run, tmp_path):
     assert pixels.shape == (600, 800) and pixels.std() > 10   # not a blank page
 
 
-TABLE_EDGES = """() => [...document.querySelectorAll('table')].map(t => [
-    Math.round(t.getBoundingClientRect().right),
-    [...t.rows[0].cells].map(c => c.innerText).join(' | ')])"""
+# the right edge of every table and preformatted block, its content's full width included
+TABLE_EDGES = """() => [...document.querySelectorAll('table, pre')].map(t => [
+    Math.round(t.getBoundingClientRect().left + t.scrollWidth),
+    t.rows ? [...t.rows[0].cells].map(c => c.innerText).join(' | ') : t.innerText.slice(0, 80)])"""
 
 
 def test_every_report_table_fits_a_1280_px_window(tiny_run):
-    """Each table of the summary and subject reports ends inside a 1280 px window (nothing cut
-    off on the right; the TSVs keep every column)."""
+    """Each table (and preformatted block) of the summary and subject reports ends inside a
+    1280 px window (nothing cut off on the right; the TSVs keep every column)."""
     sync_api = pytest.importorskip("playwright.sync_api", reason="Playwright not installed")
     browser_path = next((shutil.which(b) for b in ("chromium", "chromium-browser",
                                                    "google-chrome") if shutil.which(b)), None)

@@ -352,6 +352,7 @@ rule motion_generation_report:
         generated=[PATHS.generated_clip(n) for n in GENERATED_CLIPS],
         library=[PATHS.motion_library_clip(c) for c in sorted(MOTION_CLIPS)],
         table=PATHS.generation_eval.with_suffix(".md"),
+        table_tsv=PATHS.generation_eval,
     output:
         directory(PATHS.generation_report),
     log:

@@ -16,6 +16,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 
 import numpy as np
+import pandas as pd
 
 from e2h.formats.motion_clip import load_clip
 from e2h.io_utils import atomic_path
@@ -95,14 +96,18 @@ def generation_fragment(generated: Mapping[str, Sequence[Path]], library: Mappin
     Args:
         generated: keyword → its generated clip files (common-format npz); the first is drawn.
         library: keyword → one library clip file of that keyword (drawn below it).
-        table_md: the held-out evaluation table (markdown) or None.
+        table_md: the held-out evaluation table (markdown) or None; shown as an HTML table
+            from the TSV beside it when there is one (it fits the report's width).
         out_dir: the fragment folder.
     """
     fragment = ReportFragment(title="Motion generation", order=70)
-    if table_md is not None:
+    title = "Held-out evaluation: real vs VQ reconstruction vs generated"
+    if table_md is not None and Path(table_md).with_suffix(".tsv").is_file():
+        table = pd.read_csv(Path(table_md).with_suffix(".tsv"), sep="\t")
+        fragment.add_table(table, "generation_eval", title, float_format="{:.4g}", na_rep="")
+    elif table_md is not None:
         text = Path(table_md).read_text()
-        fragment.add_text(f"<pre>{html.escape(text)}</pre>", "generation_eval",
-                          "Held-out evaluation: real vs VQ reconstruction vs generated")
+        fragment.add_text(f"<pre>{html.escape(text)}</pre>", "generation_eval", title)
     with tempfile.TemporaryDirectory() as tmp:
         for keyword in sorted(generated):
             files = list(generated[keyword])
