@@ -208,8 +208,16 @@ def test_full_preset_is_the_default_data_with_the_full_control_budget():
 
     default = load_config(overrides={"preset": "default"})
     full = load_config(overrides={"preset": "full"})
-    assert {k: v for k, v in full.items() if k not in ("control", "preset")} == {
-        k: v for k, v in default.items() if k not in ("control", "preset")}
+    # what a policy trains on is the same: the words, the robot, the motion library and its
+    # retargeting (full differs in the control budget, the generation models' budget and the
+    # EEG signal, which no control rule reads)
+    trained_on = ("vocabulary", "robot", "seed")
+    assert {k: full[k] for k in trained_on} == {k: default[k] for k in trained_on}
+    library = [k for k in default["motion"] if k not in ("tokenizer", "lm", "judge", "model")]
+    assert {k: full["motion"][k] for k in library} == {k: default["motion"][k] for k in library}
+    assert {k: v for k, v in full.items() if k not in ("control", "preset", "synth", "motion")
+            } == {k: v for k, v in default.items()
+                  if k not in ("control", "preset", "synth", "motion")}
     ppo = full["control"]["ppo"]
     assert ppo["max_wall_s"] and ppo["checkpoint_every"] and ppo["normalize_obs"]
     assert ppo["total_timesteps"] > 50 * default["control"]["ppo"]["total_timesteps"]

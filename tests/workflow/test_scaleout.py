@@ -66,7 +66,7 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
     expected |= {"preprocess_run": subjects * runs, "decode": subjects * 2,  # 6 and 24 words
                  "render_policy": len(config["vocabulary"]["subset6"]),
                  "closed_loop": subjects * 2 * len(config["closedloop"]["strategies"]),
-                 "closed_loop_report": subjects}
+                 "closed_loop_report": subjects, "fresh_trials": subjects}
     expected |= {rule: 1 for rule in (
         "synthesize_eeg_dataset", "preprocessing_table", "accuracy_table", "synthesize_motion",
         "retarget_summary", "motion_training_set", "train_motion_tokenizer", "train_motion_lm",
@@ -84,9 +84,9 @@ def test_slurm_profile_dry_runs_the_paper_preset(tmp_path):
             continue
         assert resources.get("slurm_partition") == "compute", (name, resources)
         assert int(resources["runtime"]) >= 5, (name, resources)
-        # decode's (and the closed loop's) memory follows the size of features.npz, known
-        # only once it exists
-        assert resources["mem_mb"].isdigit() or (name in ("decode", "closed_loop")
+        # decode's (and the closed loop's and its fresh trials') memory follows the size of
+        # features.npz, known only once it exists
+        assert resources["mem_mb"].isdigit() or (name in ("decode", "closed_loop", "fresh_trials")
                                                  and resources["mem_mb"] == "<TBD>"), name
         assert ("gpu" in resources) == (name == "decode"), (name, resources)
     runtime = {name: int(r["runtime"]) for name, r in jobs if name != "all"}
