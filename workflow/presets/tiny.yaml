@@ -52,4 +52,6 @@ control:
 closedloop:
   episodes_per_intent: 2
   rollouts_per_clip: 1
+  fresh: {trials_per_keyword: 2}
+  adaptation: {cap_db: 1.0}   # levels 0 and 1 dB
   report: {attempts: 2, frames: 3}
