@@ -124,8 +124,9 @@ class LiveLoop:
             if skip:
                 episode.records.append(self._skipped(cue, *skip))
                 continue
-            if episode.intent is None:
+            if episode.intent is None:  # the episode's first cue names what the subject wants
                 episode.intent = cue.label
+                self.page.update(intent=episode.intent)
             if started is None:
                 started = cue.received
             record = self._attempt(cue, len(episode.attempts()) + 1, strategy, history,
