@@ -25,12 +25,6 @@ if _unknown:
 CL_FRESH = PATHS.is_synthetic and CLOSEDLOOP.fresh.enabled
 
 
-def fresh_trials_option(wildcards):
-    if not CL_FRESH:
-        return ""
-    return f"--fresh-trials {PATHS.fresh_trials(wildcards.subject, wildcards.vocab)}"
-
-
 wildcard_constraints:
     strategy="|".join(CL_STRATEGIES),
 
@@ -125,7 +119,9 @@ rule closed_loop:
     params:
         cfg=stage_config("vocabulary", "features", "decoder", "synth", "closedloop"),
         dirs=lambda w: [PATHS.decoder_dir(w.subject, w.vocab, d) for d in CL_DECODERS],
-        fresh=fresh_trials_option,
+        fresh=lambda w: (
+            f"--fresh-trials {PATHS.fresh_trials(w.subject, w.vocab)}" if CL_FRESH else ""
+        ),
     log:
         "logs/closedloop/sub-{subject}_vocab-{vocab}_{strategy}.log",
     benchmark:
