@@ -6,10 +6,12 @@ import json
 import os
 import shutil
 import tempfile
-from collections.abc import Iterator
+from collections.abc import Iterator, Sequence
 from contextlib import contextmanager
 from pathlib import Path
 from typing import Any
+
+from e2h.errors import E2HInputError
 
 
 def current_umask() -> int:
@@ -75,3 +77,19 @@ def _jsonable(value: Any) -> Any:
     if isinstance(value, Path):
         return str(value)
     raise TypeError(f"not JSON serialisable: {type(value).__name__}")
+
+
+def read_manifest(path: Path | str, required: Sequence[str], what: str) -> dict[str, Any]:
+    """A JSON manifest (``what``: e.g. "release manifest") with every ``required`` field;
+    errors name the file and field."""
+    path = Path(path)
+    if not path.is_file():
+        raise E2HInputError(path, "<file>", f"{what} does not exist")
+    try:
+        manifest = json.loads(path.read_text())
+    except json.JSONDecodeError as err:
+        raise E2HInputError(path, "<file>", f"not JSON ({err})") from None
+    for key in required:
+        if key not in manifest:
+            raise E2HInputError(path, key, "missing")
+    return manifest

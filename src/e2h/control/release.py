@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import Any
 
+from e2h import io_utils
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_dir, write_json
 from e2h.tracking import git_commit
@@ -23,17 +24,7 @@ REQUIRED = ("robot", "obs_spec", "command", "commit", "config_hash", "timesteps"
 
 def read_manifest(path: Path | str) -> dict[str, Any]:
     """A release manifest with every :data:`REQUIRED` field; errors name the file and field."""
-    path = Path(path)
-    if not path.is_file():
-        raise E2HInputError(path, "<file>", "release manifest does not exist")
-    try:
-        manifest = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise E2HInputError(path, "<file>", f"not JSON ({err})") from None
-    for key in REQUIRED:
-        if key not in manifest:
-            raise E2HInputError(path, key, "missing")
-    return manifest
+    return io_utils.read_manifest(path, REQUIRED, "release manifest")
 
 
 def check_release(path: Path | str, robot: str, obs_spec: Mapping[str, Any]) -> dict[str, Any]:

@@ -20,6 +20,7 @@ from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
 
+from e2h import io_utils
 from e2h.config import REPO_ROOT, ConfigError
 from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_dir, atomic_path, write_json
@@ -41,17 +42,7 @@ def release_dir(motion: MotionSettings) -> Path:
 
 def read_manifest(path: Path | str) -> dict[str, Any]:
     """A release manifest with every :data:`REQUIRED` field; errors name the file and field."""
-    path = Path(path)
-    if not path.is_file():
-        raise E2HInputError(path, "<file>", "motion release manifest does not exist")
-    try:
-        manifest = json.loads(path.read_text())
-    except json.JSONDecodeError as err:
-        raise E2HInputError(path, "<file>", f"not JSON ({err})") from None
-    for key in REQUIRED:
-        if key not in manifest:
-            raise E2HInputError(path, key, "missing")
-    return manifest
+    return io_utils.read_manifest(path, REQUIRED, "motion release manifest")
 
 
 def check_release(motion: MotionSettings, keywords: Sequence[str]) -> dict[str, Any]:
