@@ -9,11 +9,13 @@ synth:
     sfreq: 250.0
     oracle_folds: 5
     # Paper-level (issue 18; bench/paper_level_sweep.py, docs/synth.md): words of a group
-    # (locomotion, arm gestures, whole body) share 75 % of their pattern, and at -21 dB the
-    # Conformer's held-out top-1 of one subject lands between 50.8 / 34.8 % (-20 dB) and
-    # 28.3 / 17.3 % (-22 dB) for 6 / 24 words, near the paper's 41.05 / 28.25 %.
+    # (locomotion, arm gestures, whole body) share 75 % of their pattern. The sweep put one
+    # subject's Conformer top-1 at 50.8 / 34.8 % (-20 dB) and 28.3 / 17.3 % (-22 dB) for 6 / 24
+    # words; the 3 subjects drawn from -21.5..-20.5 dB gave 50.3 / 31.1 % (6 words above the
+    # paper's 41 +- 6), so the range moved down 0.5 dB (the sweep's slope: ~11 / 9 points per
+    # dB), which gave 45.6 / 26.9 % (docs/decode.md).
     signal:
-      snr_db_range: [-21.5, -20.5]
+      snr_db_range: [-22.0, -21.0]
       shared_fraction: 0.75
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
 motion:
@@ -57,5 +59,8 @@ control:
 # Closed loop: 10 episodes per intent (60 / 240 per subject, strategy and decoder for 6 / 24
 # words), 2 measured executions (MuJoCo rollouts, randomisation on) per generated clip.
 closedloop:
+  # fbcsp: the best decoder on this default (docs/decode.md), beside the paper's Conformer
+  # and chance.
+  decoders: [conformer, fbcsp, chance]
   episodes_per_intent: 10
   rollouts_per_clip: 2

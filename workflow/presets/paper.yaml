@@ -52,5 +52,6 @@ control:
   eval: {episodes: 10, randomize: true}
   render: {max_seconds: 6.0}
 closedloop:
+  decoders: [conformer, fbcsp, chance]
   episodes_per_intent: 20
   rollouts_per_clip: 4
