@@ -22,7 +22,9 @@ import numpy as np
 from e2h.control.env import TienKungEnv
 from e2h.control.settings import ControlSettings, EnvSettings, RandomizationSettings
 
-CASES = (   # (name, randomize (or "push"), action_mode, random_start, actions: "zero" | "uniform" | "big")
+# (name, randomize (or "push": pushes every 5 steps), action_mode, random_start,
+#  actions: "zero" | "uniform" | "big" (normal, sd 3, clipped by the env))
+CASES = (
     ("residual_zero", False, "residual", False, "zero"),
     ("residual_uniform_random", True, "residual", True, "uniform"),
     ("residual_big", False, "residual", True, "big"),

@@ -33,6 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -41,15 +42,16 @@ import mujoco
 import numpy as np
 
 from e2h.control import rewards as R
-from e2h.control.falls import fell_on_rows
 from e2h.control.observation import ReferenceRows, observation_dim, reference_rows
 from e2h.control.reference import Reference, load_references, stand_reference
-from e2h.control.settings import ControlSettings
-from e2h.control.state import amp_state, amp_state_dim, foot_contacts, root_rotation
+from e2h.control.settings import ControlSettings, EnvSettings
+from e2h.control.state import amp_state, amp_state_dim, contact_table, root_rotation
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec, tienkung_lite
 
 ENV_ID = "E2H-TienKung-v0"
+_STEP_TERMS = ("joint_pos", "joint_vel", "keypoints", "root", "action_rate", "joint_vel_reg",
+               "joint_acc", "torque")
 
 
 class TienKungEnv(gym.Env):
@@ -139,9 +141,7 @@ class TienKungEnv(gym.Env):
         self._rot = d.xmat[self.robot.root_body].reshape(3, 3)
         self._root_xpos = d.xpos[self.robot.root_body]
         self._ee_sites = self.robot.ee_sites
-        self._amp_ee_end = 2 * n + 3 * len(self.robot.ee_sites)
-        self._obs = np.zeros(obs_dim)
-        self._obs_ref = self._obs[14 + 3 * n:].reshape(len(self.horizon), n + 12)
+        self._init_step_buffers()
 
     # --- gymnasium API ------------------------------------------------------------------------
     def reset(self, *, seed: int | None = None, options: Mapping[str, Any] | None = None):
@@ -183,17 +183,23 @@ class TienKungEnv(gym.Env):
         self.prev_qd = self.data.qvel[self.robot.joint_dof].copy()
         rot = root_rotation(self.data, self.robot)
         lin = rot.T @ self.data.qvel[0:3]
-        self.vel_hist = np.repeat(lin[None], int(self.env_settings.velocity_window), axis=0)
+        # the last velocity_window base-frame velocities (a ring of Python float triples)
+        self.vel_hist = [tuple(lin.tolist())] * int(self.env_settings.velocity_window)
         self.vel_idx = 0
         self.amp_prev = amp_state(self.data, self.robot)
-        self.contacts, _ = foot_contacts(self.data, self.robot)
+        self.contacts, _ = self._foot_contacts()
         return self._observation(), {"clip": self.ref.name, "frame": start}
 
     def step(self, action):
-        action = np.minimum(np.maximum(np.asarray(action, dtype=float), -1.0), 1.0)
+        # ``np.maximum(…, dtype=float)`` casts first, as ``np.asarray(action, float)`` did
+        action = np.maximum(action, -1.0, dtype=float)
+        np.minimum(action, 1.0, out=action)
         data = self.data
-        c = self._arrays(self.ref)
-        self._ctrl[:] = self._targets(action)
+        sr = self._sr
+        if sr.rows.ref is not self.ref:
+            sr = self._step_rows(self.ref)
+        c = sr.rows
+        self._set_targets(action, sr)
         if self.randomize and self.push_every and self.steps and self.steps % self.push_every == 0:
             kick = self.np_random.uniform(-1, 1, 2) * float(self.randomization.push_velocity)
             data.qvel[0:2] += kick
@@ -204,59 +210,73 @@ class TienKungEnv(gym.Env):
         qpos, qvel = self._qpos, self._qvel
         q = qpos[self._jq]
         qd = qvel[self._jd].copy()
-        qdd = (qd - self.prev_qd) / self.dt
+        qdd = qd - self.prev_qd
+        qdd /= self._dt_n
         torque = self._force[self._act].copy()
-        root = self._root_pos
-        rot = self._rot
-        # tracking terms (rewards.tracking_terms, on the cached reference rows)
-        sc = self._scales
-        dq = q - c.q[t]
-        dqd = qd - c.qd[t]
-        kp = (self._site_xpos[self._kp_sites] - root).ravel() - c.kp_flat[t]
-        droot = root - c.root[t]
-        angle = 2.0 * math.acos(min(1.0, abs(self._root_quat @ c.quat[t])))
+        # tracking terms (rewards.tracking_terms, on the cached reference rows): the joint,
+        # joint-velocity and root errors are slices of one qpos / qvel difference
+        dqpos, dqvel = self._dqpos, self._dqvel
+        np.subtract(qpos, sr.qpos[t], out=dqpos)
+        np.subtract(qvel, sr.qvel[t], out=dqvel)
+        dq = dqpos[self._jq]
+        dqd = dqvel[self._jd]
+        droot = self._droot
+        kp, kp_flat = self._kp, self._kp_flat
+        self._site_xpos.take(self._kp_sites, axis=0, out=kp)
+        np.subtract(kp, self._root_pos, out=kp)
+        np.subtract(kp, c.kp_local[t], out=kp)
+        angle = 2.0 * math.acos(min(1.0, abs(float(self._root_quat.dot(c.quat[t])))))
         da = action - self.prev_action
         tau = torque / self.effort
+        k = self._neg_scales
+        root_sq = float(droot.dot(droot))
         terms = {
-            "joint_pos": math.exp(-sc["joint_pos"] * (dq @ dq)),
-            "joint_vel": math.exp(-sc["joint_vel"] * (dqd @ dqd)),
-            "keypoints": math.exp(-sc["keypoints"] * (kp @ kp) / self._n_kp),
-            "root": math.exp(-sc["root"] * ((droot @ droot) + 0.1 * angle ** 2)),
+            "joint_pos": math.exp(k[0] * float(dq.dot(dq))),
+            "joint_vel": math.exp(k[1] * float(dqd.dot(dqd))),
+            "keypoints": math.exp(k[2] * float(kp_flat.dot(kp_flat)) / self._n_kp),
+            "root": math.exp(k[3] * (root_sq + 0.1 * angle ** 2)),
             # regularisers (rewards.regulariser_terms)
-            "action_rate": math.exp(-sc["action_rate"] * math.sqrt(da @ da)),
-            "joint_vel_reg": math.exp(-sc["joint_vel_reg"] * (qd @ qd)),
-            "joint_acc": math.exp(-sc["joint_acc"] * (qdd @ qdd)),
-            "torque": math.exp(-sc["torque"] * math.sqrt(tau @ tau)),
+            "action_rate": math.exp(k[4] * math.sqrt(da.dot(da))),
+            "joint_vel_reg": math.exp(k[5] * float(qd.dot(qd))),
+            "joint_acc": math.exp(k[6] * float(qdd.dot(qdd))),
+            "torque": math.exp(k[7] * math.sqrt(tau.dot(tau))),
         }
-        reward = float(sum(w * terms[k] for k, w in self._weights))
-        self.contacts, other_contact = foot_contacts(data, self.robot)
-        fell = fell_on_rows(self._qpos, rot, c, t, other_contact, self.env_settings)
+        w = self._weight_values
+        v = tuple(terms.values())
+        reward = float(sum((w[0] * v[0], w[1] * v[1], w[2] * v[2], w[3] * v[3], w[4] * v[4],
+                            w[5] * v[5], w[6] * v[6], w[7] * v[7])))
+        self.contacts, other_contact = self._foot_contacts()
+        # falls.fell_on_rows, with the root distance of the reward's root term
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(self._rot_up.dot(c.up[t]))))))
+        env = self.env_settings
+        fell = bool(qpos[2] < sr.floor[t] or tilt > env.max_tilt_deg
+                    or (other_contact and not sr.low[t])
+                    or math.sqrt(root_sq) > env.max_root_error_m)
         truncated = bool(not fell and (t >= c.n - 1 or self.steps >= self.max_steps))
-        lin = rot.T @ self._v_lin                  # base-frame root velocity, used three times
-        amp_now = self._amp(q, qd, lin)
+        lin = self._lin                    # base-frame root velocity, used three times
+        np.matmul(self._rotT, self._v_lin, out=lin)
+        np.negative(self._rot_z, out=self._grav)       # R^T (0, 0, -1)
+        amp_now = self._amp(q, qd)
         info = {
-            "amp_obs": np.concatenate([self.amp_prev, amp_now]),
+            "amp_obs": np.concatenate((self.amp_prev, amp_now)),
             "terms": terms, "torque": torque, "clip": self.ref.name, "frame": t, "fell": fell,
         }
         self.amp_prev = amp_now
         self.prev_action = action
         self.prev_qd = qd
         self.vel_idx = (self.vel_idx + 1) % len(self.vel_hist)
-        self.vel_hist[self.vel_idx] = lin
-        return self._observation(rot, lin, q, qd), reward, fell, truncated, info
+        self.vel_hist[self.vel_idx] = lin.tolist()
+        return self._fill_observation(q, qd, sr), reward, fell, truncated, info
 
-    def _amp(self, q: np.ndarray, qd: np.ndarray, lin: np.ndarray) -> np.ndarray:
-        """:func:`e2h.control.state.amp_state` from the quantities the step has already."""
-        n, e, rot = self.robot.n_joints, self._amp_ee_end, self._rot
-        out = np.empty(self.amp_dim, dtype=np.float32)
-        out[0:n] = q
-        out[n:2 * n] = qd
-        out[2 * n:e] = ((self._site_xpos[self._ee_sites] - self._root_xpos) @ rot).ravel()
-        out[e:e + 3] = lin
-        out[e + 3:e + 6] = self._v_ang
-        out[e + 6] = self._root_xpos[2]
-        out[e + 7:e + 10] = -rot[2]           # R^T (0, 0, -1)
-        return out
+    def _amp(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+        """:func:`e2h.control.state.amp_state` from the quantities the step has already (the
+        base-frame velocity and gravity in ``_lin`` and ``_grav``)."""
+        ee = self._ee
+        self._site_xpos.take(self._ee_sites, axis=0, out=ee)
+        np.subtract(ee, self._root_xpos, out=ee)
+        np.matmul(ee, self._rot, out=self._ee_base)
+        return np.concatenate((q, qd, self._ee_base_flat, self._lin, self._v_ang,
+                               self._root_height, self._grav), dtype=np.float32)
 
     def render(self):
         if self.render_mode != "rgb_array":
@@ -275,6 +295,17 @@ class TienKungEnv(gym.Env):
             self._renderer = None
 
     # --- helpers ------------------------------------------------------------------------------
+    def _set_targets(self, action: np.ndarray, sr: _StepRows) -> None:
+        """``ctrl[actuators] = _targets(action)``, written in place (same operations)."""
+        if self.env_settings.action_mode != "residual" or not self._ctrl_is_view:
+            self._ctrl[:] = self._targets(action)
+            return
+        nxt = min(self.t + 1, sr.rows.n - 1)
+        target = np.multiply(self._scale_n, action)       # action_scale · action
+        np.add(sr.rows.q[nxt], target, out=target)
+        np.maximum(target, self._ctrl_low, out=target)
+        np.minimum(target, self._ctrl_high, out=self._ctrl)
+
     def _targets(self, action: np.ndarray) -> np.ndarray:
         lo, hi = self.robot.ctrl_low, self.robot.ctrl_high
         if self.env_settings.action_mode == "residual":
@@ -285,44 +316,115 @@ class TienKungEnv(gym.Env):
             target = lo + 0.5 * (action + 1.0) * (hi - lo)
         return np.minimum(np.maximum(target, lo), hi)
 
-    def _observation(self, rot: np.ndarray | None = None, lin: np.ndarray | None = None,
-                     q: np.ndarray | None = None, qd: np.ndarray | None = None) -> np.ndarray:
-        """The observation (float32, see the module docstring); the step passes the root
-        rotation, base-frame velocity and joint positions/velocities it has computed."""
-        data, robot = self.data, self.robot
-        if rot is None:
-            rot = root_rotation(data, robot)
-        if lin is None:
-            lin = rot.T @ data.qvel[0:3]
-        if q is None:
-            q, qd = data.qpos[self._jq], data.qvel[self._jd]
-        c = self._arrays(self.ref)
+    def _observation(self) -> np.ndarray:
+        """The observation (float32, see the module docstring) of the state in ``data``, after
+        ``reset`` (the step fills it from the quantities it has computed)."""
+        np.matmul(self._rotT, self._v_lin, out=self._lin)
+        np.negative(self._rot_z, out=self._grav)      # R^T (0, 0, -1)
+        return self._fill_observation(self._qpos[self._jq], self._qvel[self._jd],
+                                      self._step_rows(self.ref))
+
+    def _fill_observation(self, q: np.ndarray, qd: np.ndarray, sr: _StepRows) -> np.ndarray:
+        """The observation, the base-frame velocity and gravity already in its buffer."""
+        t = self.t
+        self._block[:] = sr.block[t]       # joints, gravity, velocity, height (zeros elsewhere)
+        # Python floats below: the same IEEE operations, in the same order, as numpy's
+        # elementwise ones (and as add.reduce over the rows of the velocity window: 0.0 + v₀ +
+        # v₁ + …), without numpy's per-call cost on 3-vectors
+        sx = sy_ = sz = 0.0
+        for x, y, z in self.vel_hist:
+            sx += x
+            sy_ += y
+            sz += z
+        w = len(self.vel_hist)
+        values = [sx / w, sy_ / w, sz / w]                  # mean base-frame velocity
+        values += self._v_ang.tolist()
+        # per reference frame: its root relative to the robot's in the robot's heading frame
+        # (cy·x + sy·y, −sy·x + cy·y, z), then its relative heading (sin, cos)
+        rot = self._rot
         yaw = math.atan2(rot[1, 0], rot[0, 0])
         cy, sy = math.cos(yaw), math.sin(yaw)
-        obs, n = self._obs, robot.n_joints
-        obs[0:3] = lin
-        obs[3:6] = self.vel_hist.sum(axis=0) / len(self.vel_hist)
-        obs[6:9] = self._v_ang
-        obs[9:12] = -rot[2]                       # R^T (0, 0, -1)
-        obs[12:12 + n] = q - self.default_pose
-        obs[12 + n:12 + 2 * n] = 0.1 * qd
-        obs[12 + 2 * n:14 + 2 * n] = self.contacts
-        obs[14 + 2 * n:14 + 3 * n] = self.prev_action
-        ks = np.minimum(self.t + self._horizon, c.n - 1)
-        rel = c.root[ks] - self._root_pos                               # (H, 3) world
-        block = self._obs_ref                                            # (H, n + 12) view
-        block[:] = c.block[ks]           # joints, gravity, velocity, height (zeros elsewhere)
-        block[:, n] = cy * rel[:, 0] + sy * rel[:, 1]                    # root, heading frame
-        block[:, n + 1] = -sy * rel[:, 0] + cy * rel[:, 1]
-        block[:, n + 2] = rel[:, 2]
-        dyaw = c.yaw[ks] - yaw
-        block[:, n + 6] = np.sin(dyaw)
-        block[:, n + 7] = np.cos(dyaw)
-        out = obs.astype(np.float32)
+        px, py, pz = self._root_pos.tolist()
+        for x, y, z in sr.root_list[t]:
+            rx, ry = x - px, y - py
+            values += (cy * rx + sy * ry, -sy * rx + cy * ry, z - pz)
+        dyaw = np.array([h - yaw for h in sr.yaw_list[t]])
+        values += np.sin(dyaw).tolist()
+        values += np.cos(dyaw).tolist()
+        self._parts[self._parts_index] = values
+        # one float32 cast of the parts, in the layout of e2h.control.observation
+        out = np.concatenate((self._head, q - self.default_pose, qd * self._tenth,
+                              self.contacts, self.prev_action, self._block_flat),
+                             dtype=np.float32)
         if self.randomize and self.randomization.obs_noise:
             out += self.np_random.normal(0, float(self.randomization.obs_noise),
                                          out.shape).astype(np.float32)
         return out
+
+    def _foot_contacts(self) -> tuple[np.ndarray, bool]:
+        """:func:`e2h.control.state.foot_contacts` of ``data``, from a per-pair bit table
+        (1 left foot–floor, 2 right foot–floor, 4 other robot geom–floor)."""
+        ncon = self.data.ncon
+        if ncon == 0:
+            return np.zeros(2, dtype=bool), False
+        bits = 0
+        table = self._contact_bits
+        for g1, g2 in self.data.contact.geom.tolist():     # the list holds the ncon contacts
+            bits |= table[g1][g2]
+        return self._feet[bits & 3].copy(), bool(bits & 4)
+
+    def _step_rows(self, ref: Reference) -> _StepRows:
+        """The step's per-reference tables (cached per reference, like :meth:`_arrays`)."""
+        sr = self._step_cache.get(id(ref))
+        if sr is None or sr.rows.ref is not ref:
+            sr = _StepRows.build(self._arrays(ref), self._horizon, self.env_settings)
+            self._step_cache[id(ref)] = sr
+        self._sr = sr
+        return sr
+
+    def _init_step_buffers(self) -> None:
+        """Scratch arrays and views the step writes in place, and constants it reads."""
+        n = self.robot.n_joints
+        # the float64 parts of the observation: its head (base-frame velocity, its window
+        # mean, angular velocity, gravity) and its reference blocks; the joint, contact and
+        # action parts go straight into the float32 concatenation
+        H = len(self.horizon)
+        self._parts = np.zeros(12 + H * (n + 12))
+        self._head, self._block_flat = self._parts[:12], self._parts[12:]
+        self._lin, self._grav = self._parts[0:3], self._parts[9:12]
+        self._block = self._block_flat.reshape(H, n + 12)
+        # indices into _parts of what the observation computes in Python, in its order: the
+        # window mean (3), the angular velocity (3), per frame the root (3), the sines, the
+        # cosines of the relative headings
+        first = 12 + (n + 12) * np.arange(H)
+        self._parts_index = np.concatenate([np.arange(3, 9),
+                                            (first[:, None] + n + np.arange(3)).ravel(),
+                                            first + n + 6, first + n + 7])
+        # same-shape arrays instead of scalars (x·0.1, x/dt, x/W are the same per element)
+        self._tenth = np.full(n, 0.1)
+        self._dt_n = np.full(n, self.dt)
+        self._scale_n = np.full(n, self._action_scale)
+        self._rotT, self._rot_z, self._rot_up = self._rot.T, self._rot[2], self._rot[:, 2]
+        self._dqpos, self._dqvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
+        self._droot = self._dqpos[0:3]
+        self._kp = np.zeros((self._n_kp, 3))
+        self._kp_flat = self._kp.reshape(-1)
+        self._ee = np.zeros((len(self._ee_sites), 3))
+        self._ee_base = np.zeros((len(self._ee_sites), 3))
+        self._ee_base_flat = self._ee_base.reshape(-1)
+        self._root_height = self._root_xpos[2:3]
+        if tuple(R.TERMS) != _STEP_TERMS:     # the step writes the terms in this order
+            raise RuntimeError(f"rewards.TERMS {R.TERMS} != the env step's {_STEP_TERMS}")
+        sc = self._scales
+        self._neg_scales = tuple(-sc[k] for k in R.TERMS)
+        self._weight_values = tuple(w for _, w in self._weights)
+        table = contact_table(self.robot)
+        self._contact_bits = np.where(table > 0, 1 << np.maximum(table - 1, 0), 0).tolist()
+        self._feet = tuple(np.array([bool(b & 1), bool(b & 2)]) for b in range(4))
+        self._ctrl_is_view = isinstance(self._ctrl, np.ndarray)
+        self._ctrl_low, self._ctrl_high = self.robot.ctrl_low, self.robot.ctrl_high
+        self._step_cache: dict[int, _StepRows] = {}
+        self._sr = self._step_rows(self.ref)
 
     def _arrays(self, ref: Reference) -> ReferenceRows:
         """The per-frame reference rows the step reads (cached per reference)."""
@@ -345,6 +447,35 @@ class TienKungEnv(gym.Env):
         m.actuator_gainprm[:, 0] = nom["gainprm"] * kp
         m.actuator_biasprm[:, 1] = nom["biasprm"] * kp
         self.effort = np.abs(m.actuator_forcerange[self.robot.actuator_ids]).max(axis=1)
+
+
+@dataclass
+class _StepRows:
+    """One reference's rows for the step: the cached :class:`ReferenceRows`, its full qpos and
+    qvel rows, per frame t the reference frames t + h of the observation (h in ``ref_horizon``,
+    clipped to the last frame; the block rows, root positions, headings), and the fall test's
+    floor and low-reference flag."""
+
+    rows: ReferenceRows
+    qpos: np.ndarray      # (T, nq)
+    qvel: np.ndarray      # (T, nv)
+    block: np.ndarray     # (T, H, n + 12)
+    yaw_list: list[list[float]]   # (T, H) headings
+    root_list: list[tuple[tuple[float, float, float], ...]]   # ``root`` as Python floats
+    floor: list[float]
+    low: list[bool]
+
+    @classmethod
+    def build(cls, rows: ReferenceRows, horizon: np.ndarray, env: EnvSettings) -> _StepRows:
+        ks = np.minimum(np.arange(rows.n)[:, None] + horizon[None, :], rows.n - 1)
+        ref_z = [float(z) for z in rows.root[:, 2]]
+        fall_height = float(env.fall_height_m)
+        return cls(rows=rows, qpos=np.ascontiguousarray(rows.ref.qpos, dtype=float),
+                   qvel=np.ascontiguousarray(rows.ref.qvel, dtype=float),
+                   block=rows.block[ks], yaw_list=rows.yaw[ks].tolist(),
+                   root_list=[tuple(map(tuple, r)) for r in rows.root[ks].tolist()],
+                   floor=[min(fall_height, z - 0.25) for z in ref_z],
+                   low=[z < env.fall_height_m for z in ref_z])
 
 
 class _IndexedView:
