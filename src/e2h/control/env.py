@@ -192,8 +192,8 @@ class TienKungEnv(gym.Env):
 
     def step(self, action):
         # ``np.maximum(…, dtype=float)`` casts first, as ``np.asarray(action, float)`` did
-        action = np.maximum(action, -1.0, dtype=float)
-        np.minimum(action, 1.0, out=action)
+        action = np.maximum(action, self._minus_one, dtype=float)
+        np.minimum(action, self._plus_one, out=action)
         data = self.data
         sr = self._sr
         if sr.rows.ref is not self.ref:
@@ -221,10 +221,10 @@ class TienKungEnv(gym.Env):
         dq = dqpos[self._jq]
         dqd = dqvel[self._jd]
         droot = self._droot
-        kp, kp_flat = self._kp, self._kp_flat
-        self._site_xpos.take(self._kp_sites, axis=0, out=kp)
-        np.subtract(kp, self._root_pos, out=kp)
-        np.subtract(kp, c.kp_local[t], out=kp)
+        kp, kp_flat, kp_rel = self._kp, self._kp_flat, self._kp_rel
+        self._site_xpos.take(self._kp_sites, axis=0, out=kp_rel)
+        np.subtract(kp_rel, self._root_pos, out=kp_rel)        # keypoints relative to the root
+        np.subtract(kp_rel, c.kp_local[t], out=kp)
         angle = 2.0 * math.acos(min(1.0, abs(float(self._root_quat.dot(c.quat[t])))))
         da = action - self.prev_action
         tau = torque / self.effort
@@ -256,7 +256,7 @@ class TienKungEnv(gym.Env):
         lin = self._lin                    # base-frame root velocity, used three times
         np.matmul(self._rotT, self._v_lin, out=lin)
         np.negative(self._rot_z, out=self._grav)       # R^T (0, 0, -1)
-        amp_now = self._amp(q, qd)
+        amp_now = self._amp(q, qd, kp_rel)
         info = {
             "amp_obs": np.concatenate((self.amp_prev, amp_now)),
             "terms": terms, "torque": torque, "clip": self.ref.name, "frame": t, "fell": fell,
@@ -268,12 +268,16 @@ class TienKungEnv(gym.Env):
         self.vel_hist[self.vel_idx] = lin.tolist()
         return self._fill_observation(q, qd, sr), reward, fell, truncated, info
 
-    def _amp(self, q: np.ndarray, qd: np.ndarray) -> np.ndarray:
+    def _amp(self, q: np.ndarray, qd: np.ndarray, kp_rel: np.ndarray) -> np.ndarray:
         """:func:`e2h.control.state.amp_state` from the quantities the step has already (the
-        base-frame velocity and gravity in ``_lin`` and ``_grav``)."""
+        base-frame velocity and gravity in ``_lin`` and ``_grav``, the keypoints relative to
+        the root ``kp_rel``)."""
         ee = self._ee
-        self._site_xpos.take(self._ee_sites, axis=0, out=ee)
-        np.subtract(ee, self._root_xpos, out=ee)
+        if self._ee_in_kp is not None:    # the end effectors are keypoints: their rows
+            kp_rel.take(self._ee_in_kp, axis=0, out=ee)
+        else:
+            self._site_xpos.take(self._ee_sites, axis=0, out=ee)
+            np.subtract(ee, self._root_xpos, out=ee)
         np.matmul(ee, self._rot, out=self._ee_base)
         return np.concatenate((q, qd, self._ee_base_flat, self._lin, self._v_ang,
                                self._root_height, self._grav), dtype=np.float32)
@@ -408,11 +412,24 @@ class TienKungEnv(gym.Env):
         self._dqpos, self._dqvel = np.zeros(self.model.nq), np.zeros(self.model.nv)
         self._droot = self._dqpos[0:3]
         self._kp = np.zeros((self._n_kp, 3))
+        self._kp_rel = np.zeros((self._n_kp, 3))
         self._kp_flat = self._kp.reshape(-1)
         self._ee = np.zeros((len(self._ee_sites), 3))
         self._ee_base = np.zeros((len(self._ee_sites), 3))
         self._ee_base_flat = self._ee_base.reshape(-1)
         self._root_height = self._root_xpos[2:3]
+        # AMP's end effectors relative to the root xpos are rows of the keypoints relative to
+        # the root qpos when they are keypoints and the root body's only joint is the free joint
+        # at qpos[0:7] (mj_kinematics then copies qpos[0:3] into its xpos, bit for bit)
+        m, root = self.model, self.robot.root_body
+        kp_sites = [int(k) for k in self._kp_sites]
+        free_root = (m.body_jntnum[root] == 1
+                     and m.jnt_type[m.body_jntadr[root]] == mujoco.mjtJoint.mjJNT_FREE
+                     and m.jnt_qposadr[m.body_jntadr[root]] == 0)
+        self._ee_in_kp = (np.array([kp_sites.index(int(e)) for e in self._ee_sites])
+                          if free_root and all(int(e) in kp_sites for e in self._ee_sites)
+                          else None)
+        self._minus_one, self._plus_one = np.full(n, -1.0), np.full(n, 1.0)
         if tuple(R.TERMS) != _STEP_TERMS:     # the step writes the terms in this order
             raise RuntimeError(f"rewards.TERMS {R.TERMS} != the env step's {_STEP_TERMS}")
         sc = self._scales
