@@ -33,7 +33,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -208,24 +208,27 @@ class TienKungEnv(gym.Env):
         self.t = t = min(self.t + 1, c.n - 1)
         self.steps += 1
         qpos, qvel = self._qpos, self._qvel
-        q = qpos[self._jq]
-        qd = qvel[self._jd].copy()
+        jq, jd = self._jq, self._jd
+        q = qpos[jq] if self._joint_views is None else self._joint_views[0]
+        qd = (qvel[jd] if self._joint_views is None else self._joint_views[1]).copy()
         qdd = qd - self.prev_qd
         qdd /= self._dt_n
         torque = self._force[self._act].copy()
         # tracking terms (rewards.tracking_terms, on the cached reference rows): the joint,
         # joint-velocity and root errors are slices of one qpos / qvel difference
         dqpos, dqvel = self._dqpos, self._dqvel
-        np.subtract(qpos, sr.qpos[t], out=dqpos)
-        np.subtract(qvel, sr.qvel[t], out=dqvel)
-        dq = dqpos[self._jq]
-        dqd = dqvel[self._jd]
+        np.subtract(qpos, sr.qpos_rows[t], out=dqpos)
+        np.subtract(qvel, sr.qvel_rows[t], out=dqvel)
+        if self._joint_views is None:
+            dq, dqd = dqpos[jq], dqvel[jd]
+        else:
+            dq, dqd = self._joint_views[2], self._joint_views[3]
         droot = self._droot
         kp, kp_flat, kp_rel = self._kp, self._kp_flat, self._kp_rel
         self._site_xpos.take(self._kp_sites, axis=0, out=kp_rel)
         np.subtract(kp_rel, self._root_pos, out=kp_rel)        # keypoints relative to the root
-        np.subtract(kp_rel, c.kp_local[t], out=kp)
-        angle = 2.0 * math.acos(min(1.0, abs(float(self._root_quat.dot(c.quat[t])))))
+        np.subtract(kp_rel, sr.kp_rows[t], out=kp)
+        angle = 2.0 * math.acos(min(1.0, abs(float(self._root_quat.dot(sr.quat_rows[t])))))
         da = action - self.prev_action
         tau = torque / self.effort
         k = self._neg_scales
@@ -247,7 +250,7 @@ class TienKungEnv(gym.Env):
                             w[5] * v[5], w[6] * v[6], w[7] * v[7])))
         self.contacts, other_contact = self._foot_contacts()
         # falls.fell_on_rows, with the root distance of the reward's root term
-        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(self._rot_up.dot(c.up[t]))))))
+        tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(self._rot_up.dot(sr.up_rows[t]))))))
         env = self.env_settings
         fell = bool(qpos[2] < sr.floor[t] or tilt > env.max_tilt_deg
                     or (other_contact and not sr.low[t])
@@ -306,7 +309,7 @@ class TienKungEnv(gym.Env):
             return
         nxt = min(self.t + 1, sr.rows.n - 1)
         target = np.multiply(self._scale_n, action)       # action_scale · action
-        np.add(sr.rows.q[nxt], target, out=target)
+        np.add(sr.q_rows[nxt], target, out=target)
         np.maximum(target, self._ctrl_low, out=target)
         np.minimum(target, self._ctrl_high, out=self._ctrl)
 
@@ -331,7 +334,7 @@ class TienKungEnv(gym.Env):
     def _fill_observation(self, q: np.ndarray, qd: np.ndarray, sr: _StepRows) -> np.ndarray:
         """The observation, the base-frame velocity and gravity already in its buffer."""
         t = self.t
-        self._block[:] = sr.block[t]       # joints, gravity, velocity, height (zeros elsewhere)
+        self._block[:] = sr.block_rows[t]  # joints, gravity, velocity, height (zeros elsewhere)
         # Python floats below: the same IEEE operations, in the same order, as numpy's
         # elementwise ones (and as add.reduce over the rows of the velocity window: 0.0 + v₀ +
         # v₁ + …), without numpy's per-call cost on 3-vectors
@@ -368,14 +371,13 @@ class TienKungEnv(gym.Env):
     def _foot_contacts(self) -> tuple[np.ndarray, bool]:
         """:func:`e2h.control.state.foot_contacts` of ``data``, from a per-pair bit table
         (1 left foot–floor, 2 right foot–floor, 4 other robot geom–floor)."""
-        ncon = self.data.ncon
-        if ncon == 0:
-            return np.zeros(2, dtype=bool), False
+        if self.data.ncon == 0:
+            return self._feet[0], False
         bits = 0
         table = self._contact_bits
         for g1, g2 in self.data.contact.geom.tolist():     # the list holds the ncon contacts
             bits |= table[g1][g2]
-        return self._feet[bits & 3].copy(), bool(bits & 4)
+        return self._feet[bits & 3], bool(bits & 4)
 
     def _step_rows(self, ref: Reference) -> _StepRows:
         """The step's per-reference tables (cached per reference, like :meth:`_arrays`)."""
@@ -437,7 +439,16 @@ class TienKungEnv(gym.Env):
         self._weight_values = tuple(w for _, w in self._weights)
         table = contact_table(self.robot)
         self._contact_bits = np.where(table > 0, 1 << np.maximum(table - 1, 0), 0).tolist()
+        # the four (left, right) flag arrays, shared and read-only (env.contacts is one of them)
         self._feet = tuple(np.array([bool(b & 1), bool(b & 2)]) for b in range(4))
+        for feet in self._feet:
+            feet.flags.writeable = False
+        # views of the joint positions, velocities and their tracking errors (contiguous joints)
+        if isinstance(self._jq, slice) and isinstance(self._jd, slice):
+            self._joint_views = (self._qpos[self._jq], self._qvel[self._jd],
+                                 self._dqpos[self._jq], self._dqvel[self._jd])
+        else:
+            self._joint_views = None
         self._ctrl_is_view = isinstance(self._ctrl, np.ndarray)
         self._ctrl_low, self._ctrl_high = self.robot.ctrl_low, self.robot.ctrl_high
         self._step_cache: dict[int, _StepRows] = {}
@@ -481,6 +492,21 @@ class _StepRows:
     root_list: list[tuple[tuple[float, float, float], ...]]   # ``root`` as Python floats
     floor: list[float]
     low: list[bool]
+    # per-frame rows as lists of views (a list index is cheaper than an ndarray one)
+    qpos_rows: list[np.ndarray] = field(default_factory=list)
+    qvel_rows: list[np.ndarray] = field(default_factory=list)
+    q_rows: list[np.ndarray] = field(default_factory=list)
+    kp_rows: list[np.ndarray] = field(default_factory=list)
+    quat_rows: list[np.ndarray] = field(default_factory=list)
+    up_rows: list[np.ndarray] = field(default_factory=list)
+    block_rows: list[np.ndarray] = field(default_factory=list)
+
+    def __post_init__(self) -> None:
+        rows = self.rows
+        self.qpos_rows, self.qvel_rows = list(self.qpos), list(self.qvel)
+        self.q_rows, self.kp_rows = list(rows.q), list(rows.kp_local)
+        self.quat_rows, self.up_rows = list(rows.quat), list(rows.up)
+        self.block_rows = list(self.block)
 
     @classmethod
     def build(cls, rows: ReferenceRows, horizon: np.ndarray, env: EnvSettings) -> _StepRows:
