@@ -372,12 +372,12 @@ class TienKungEnv(gym.Env):
         """:func:`e2h.control.state.foot_contacts` of ``data``, from a per-pair bit table
         (1 left foot–floor, 2 right foot–floor, 4 other robot geom–floor)."""
         if self.data.ncon == 0:
-            return self._feet[0], False
+            return np.zeros(2, dtype=bool), False
         bits = 0
         table = self._contact_bits
         for g1, g2 in self.data.contact.geom.tolist():     # the list holds the ncon contacts
             bits |= table[g1][g2]
-        return self._feet[bits & 3], bool(bits & 4)
+        return self._feet[bits & 3].copy(), bool(bits & 4)
 
     def _step_rows(self, ref: Reference) -> _StepRows:
         """The step's per-reference tables (cached per reference, like :meth:`_arrays`)."""
@@ -439,10 +439,8 @@ class TienKungEnv(gym.Env):
         self._weight_values = tuple(w for _, w in self._weights)
         table = contact_table(self.robot)
         self._contact_bits = np.where(table > 0, 1 << np.maximum(table - 1, 0), 0).tolist()
-        # the four (left, right) flag arrays, shared and read-only (env.contacts is one of them)
+        # the four (left, right) flag arrays (copied: env.contacts is a fresh array per step)
         self._feet = tuple(np.array([bool(b & 1), bool(b & 2)]) for b in range(4))
-        for feet in self._feet:
-            feet.flags.writeable = False
         # views of the joint positions, velocities and their tracking errors (contiguous joints)
         if isinstance(self._jq, slice) and isinstance(self._jd, slice):
             self._joint_views = (self._qpos[self._jq], self._qvel[self._jd],
