@@ -45,7 +45,7 @@ from e2h.control import rewards as R
 from e2h.control.observation import ReferenceRows, observation_dim, reference_rows
 from e2h.control.reference import Reference, load_references, stand_reference
 from e2h.control.settings import ControlSettings, EnvSettings
-from e2h.control.state import amp_state, amp_state_dim, contact_table, root_rotation
+from e2h.control.state import amp_state_dim, contact_table
 from e2h.robot.model import RobotModel
 from e2h.robot.spec import RobotSpec, tienkung_lite
 
@@ -168,27 +168,32 @@ class TienKungEnv(gym.Env):
         if self.randomize:
             self._randomize_model(rng)
         mujoco.mj_resetData(self.model, self.data)
-        self.data.qpos[:] = self.ref.qpos[start]
-        self.data.qvel[:] = self.ref.qvel[start]
+        qpos, qvel = self._qpos, self._qvel           # views; slices where contiguous
+        jq, jd = self._jq, self._jd
+        qpos[:] = self.ref.qpos[start]
+        qvel[:] = self.ref.qvel[start]
         noise = float(options.get("init_noise", self.env_settings.init_noise))
         if noise > 0:
-            self.data.qpos[self.robot.joint_qpos] += rng.normal(0, noise, self.robot.n_joints)
-            self.data.qvel[self.robot.joint_dof] += rng.normal(0, noise, self.robot.n_joints)
-        jq = self.robot.joint_qpos
-        self.data.qpos[jq] = np.clip(self.data.qpos[jq], self.robot.joint_low,
-                                     self.robot.joint_high)
-        self.data.ctrl[self.robot.actuator_ids] = self.data.qpos[jq]
+            qpos[jq] += rng.normal(0, noise, self.robot.n_joints)
+            qvel[jd] += rng.normal(0, noise, self.robot.n_joints)
+        qpos[jq] = np.clip(qpos[jq], self.robot.joint_low, self.robot.joint_high)
+        self._ctrl[:] = qpos[jq]
         mujoco.mj_forward(self.model, self.data)
         self.prev_action = np.zeros(self.robot.n_joints)
-        self.prev_qd = self.data.qvel[self.robot.joint_dof].copy()
-        rot = root_rotation(self.data, self.robot)
-        lin = rot.T @ self.data.qvel[0:3]
+        self.prev_qd = qvel[jd].copy()
+        np.matmul(self._rotT, self._v_lin, out=self._lin)      # base-frame root velocity
+        np.negative(self._rot_z, out=self._grav)               # R^T (0, 0, -1)
         # the last velocity_window base-frame velocities (a ring of Python float triples)
-        self.vel_hist = [tuple(lin.tolist())] * int(self.env_settings.velocity_window)
+        self.vel_hist = [tuple(self._lin.tolist())] * int(self.env_settings.velocity_window)
         self.vel_idx = 0
-        self.amp_prev = amp_state(self.data, self.robot)
+        q = qpos[jq]
+        qd = qvel[jd]
+        self._site_xpos.take(self._kp_sites, axis=0, out=self._kp_rel)
+        np.subtract(self._kp_rel, self._root_pos, out=self._kp_rel)
+        self.amp_prev = self._amp(q, qd, self._kp_rel)            # = state.amp_state(data)
         self.contacts, _ = self._foot_contacts()
-        return self._observation(), {"clip": self.ref.name, "frame": start}
+        return (self._fill_observation(q, qd, self._step_rows(self.ref)),
+                {"clip": self.ref.name, "frame": start})
 
     def step(self, action):
         # ``np.maximum(…, dtype=float)`` casts first, as ``np.asarray(action, float)`` did
@@ -323,16 +328,9 @@ class TienKungEnv(gym.Env):
             target = lo + 0.5 * (action + 1.0) * (hi - lo)
         return np.minimum(np.maximum(target, lo), hi)
 
-    def _observation(self) -> np.ndarray:
-        """The observation (float32, see the module docstring) of the state in ``data``, after
-        ``reset`` (the step fills it from the quantities it has computed)."""
-        np.matmul(self._rotT, self._v_lin, out=self._lin)
-        np.negative(self._rot_z, out=self._grav)      # R^T (0, 0, -1)
-        return self._fill_observation(self._qpos[self._jq], self._qvel[self._jd],
-                                      self._step_rows(self.ref))
-
     def _fill_observation(self, q: np.ndarray, qd: np.ndarray, sr: _StepRows) -> np.ndarray:
-        """The observation, the base-frame velocity and gravity already in its buffer."""
+        """The observation (float32, see the module docstring) of the state in ``data``, the
+        base-frame velocity and gravity already in ``_lin`` and ``_grav``."""
         t = self.t
         self._block[:] = sr.block_rows[t]  # joints, gravity, velocity, height (zeros elsewhere)
         # Python floats below: the same IEEE operations, in the same order, as numpy's
