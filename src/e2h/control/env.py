@@ -218,7 +218,7 @@ class TienKungEnv(gym.Env):
         qd = (qvel[jd] if self._joint_views is None else self._joint_views[1]).copy()
         qdd = qd - self.prev_qd
         qdd /= self._dt_n
-        torque = self._force[self._act].copy()
+        torque = (self._force[self._act] if self._force_act is None else self._force_act).copy()
         # tracking terms (rewards.tracking_terms, on the cached reference rows): the joint,
         # joint-velocity and root errors are slices of one qpos / qvel difference
         dqpos, dqvel = self._dqpos, self._dqvel
@@ -257,7 +257,8 @@ class TienKungEnv(gym.Env):
         # falls.fell_on_rows, with the root distance of the reward's root term
         tilt = math.degrees(math.acos(max(-1.0, min(1.0, float(self._rot_up.dot(sr.up_rows[t]))))))
         env = self.env_settings
-        fell = bool(qpos[2] < sr.floor[t] or tilt > env.max_tilt_deg
+        root_xyz = self._root_pos.tolist()
+        fell = bool(root_xyz[2] < sr.floor[t] or tilt > env.max_tilt_deg
                     or (other_contact and not sr.low[t])
                     or math.sqrt(root_sq) > env.max_root_error_m)
         truncated = bool(not fell and (t >= c.n - 1 or self.steps >= self.max_steps))
@@ -274,7 +275,7 @@ class TienKungEnv(gym.Env):
         self.prev_qd = qd
         self.vel_idx = (self.vel_idx + 1) % len(self.vel_hist)
         self.vel_hist[self.vel_idx] = lin.tolist()
-        return self._fill_observation(q, qd, sr), reward, fell, truncated, info
+        return self._fill_observation(q, qd, sr, root_xyz), reward, fell, truncated, info
 
     def _amp(self, q: np.ndarray, qd: np.ndarray, kp_rel: np.ndarray) -> np.ndarray:
         """:func:`e2h.control.state.amp_state` from the quantities the step has already (the
@@ -328,7 +329,8 @@ class TienKungEnv(gym.Env):
             target = lo + 0.5 * (action + 1.0) * (hi - lo)
         return np.minimum(np.maximum(target, lo), hi)
 
-    def _fill_observation(self, q: np.ndarray, qd: np.ndarray, sr: _StepRows) -> np.ndarray:
+    def _fill_observation(self, q: np.ndarray, qd: np.ndarray, sr: _StepRows,
+                          root_xyz: list[float] | None = None) -> np.ndarray:
         """The observation (float32, see the module docstring) of the state in ``data``, the
         base-frame velocity and gravity already in ``_lin`` and ``_grav``."""
         t = self.t
@@ -349,11 +351,11 @@ class TienKungEnv(gym.Env):
         rot = self._rot
         yaw = math.atan2(rot[1, 0], rot[0, 0])
         cy, sy = math.cos(yaw), math.sin(yaw)
-        px, py, pz = self._root_pos.tolist()
+        px, py, pz = self._root_pos.tolist() if root_xyz is None else root_xyz
         for x, y, z in sr.root_list[t]:
             rx, ry = x - px, y - py
             values += (cy * rx + sy * ry, -sy * rx + cy * ry, z - pz)
-        dyaw = np.array([h - yaw for h in sr.yaw_list[t]])
+        dyaw = [h - yaw for h in sr.yaw_list[t]]
         values += np.sin(dyaw).tolist()
         values += np.cos(dyaw).tolist()
         self._parts[self._parts_index] = values
@@ -440,6 +442,7 @@ class TienKungEnv(gym.Env):
         # the four (left, right) flag arrays (copied: env.contacts is a fresh array per step)
         self._feet = tuple(np.array([bool(b & 1), bool(b & 2)]) for b in range(4))
         # views of the joint positions, velocities and their tracking errors (contiguous joints)
+        self._force_act = self._force[self._act] if isinstance(self._act, slice) else None
         if isinstance(self._jq, slice) and isinstance(self._jd, slice):
             self._joint_views = (self._qpos[self._jq], self._qvel[self._jd],
                                  self._dqpos[self._jq], self._dqvel[self._jd])
