@@ -66,3 +66,8 @@ control:
         learning_rate: 2.0e-4, gamma: 0.97, checkpoint_every: 100000, max_wall_s: 4200}
   eval: {episodes: 10, randomize: true}
   render: {max_seconds: 6.0}
+# Closed loop: as default.yaml.
+closedloop:
+  decoders: [conformer, fbcsp, chance]
+  episodes_per_intent: 10
+  rollouts_per_clip: 2
