@@ -1,6 +1,7 @@
 # The budget the motion release in this folder was trained with: the default preset's sizes at
 # twice its steps (tokenizer 1200, LM 1200, judge 800; about 20 min on the shared 2-core machine).
-# The full preset's larger sizes (4000 / 3000 / 1600 steps) did not fit the session's time.
+# The full preset uses the same sizes: its former larger ones (4000 / 3000 / 1600 steps, 128 /
+# d=192 wide) collapsed the tokenizer when they were run (docs/motion.md).
 #   snakemake --cores 2 --configfile config.yaml resources/motion/mocap_sources.yaml \
 #       resources/motion/release_budget.yaml -- results/motion/generation_eval.tsv \
 #       results/motion/judge_eval.tsv

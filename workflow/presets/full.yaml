@@ -19,11 +19,12 @@ synth:
     signal:
       snr_db_range: [-16.0, -14.0]
 # Motion: 2 clips per keyword (48), 3 s each, 4 IK iterations per frame (a few minutes).
-# Generation: the larger budget, trained in the DAG (motion.model: train): a 128-wide VQ-VAE
-# with 256 codes for 4000 steps, a 4-layer d=192 LM for 3000 steps, a 128-wide judge for 1600
-# steps on 3 augmented copies of each clip (bench/generation_judge_recipe.py). Not measured yet:
-# the committed motion release (resources/motion/) was trained at the smaller
-# resources/motion/release_budget.yaml (docs/motion.md).
+# Generation (motion.model: train): the budget the committed motion release was trained with
+# (resources/motion/release_budget.yaml: the default sizes at twice the steps). The larger
+# sizes this preset had (a 128-wide VQ-VAE with 256 codes for 4000 steps, a 4-layer d=192 LM
+# for 3000 steps, a 128-wide judge for 1600 steps) were run on the mixed library on 2026-12-23
+# and the tokenizer collapsed (training reconstruction 0.24 at step 500 rising to 0.33, held-out
+# VQ R@1 0.04, every generated clip judged wrong; docs/motion.md), so they are not kept here.
 motion:
   model: train
   synth:
@@ -32,9 +33,9 @@ motion:
   retarget:
     ik_iterations: 4
   features: {train_variations_per_keyword: 8}
-  tokenizer: {width: 128, code_dim: 64, n_codes: 256, depth: 2, steps: 4000}
-  lm: {d_model: 192, n_heads: 4, n_layers: 4, ffn_dim: 384, steps: 3000}
-  judge: {width: 128, embed_dim: 32, n_layers: 3, steps: 1600, augment_copies: 3}
+  tokenizer: {width: 64, code_dim: 64, n_codes: 128, depth: 2, steps: 1200}
+  lm: {d_model: 128, n_heads: 4, n_layers: 3, ffn_dim: 256, steps: 1200}
+  judge: {width: 64, embed_dim: 32, n_layers: 3, steps: 800, augment_copies: 3}
   generate: {clips_per_keyword: 2}
 preprocess:
   ica:
