@@ -45,7 +45,9 @@ features:
   n_bands: 8
 decoder:
   # The SSL ablation (conformer_nossl) runs in the paper preset or by config, not here.
-  decoders: [conformer, eegnet, csp, fbcsp, wavelet_lda, chance]
+  # EEGNet (at chance here: 15.6 / 3.9 %, docs/decode.md) is left to the paper preset and
+  # config: it took 13 % of the Quickstart's CPU, more than the Conformer.
+  decoders: [conformer, csp, fbcsp, wavelet_lda, chance]
   conformer: {d_model: 64, n_heads: 4, ffn_dim: 128, n_blocks: 2, n_filters: 16}
   train: {lr: 3.0e-3, warmup_steps: 30, final_lr: 1.0e-5, batch_size: 32, epochs: 60, patience: 15}
 # Control: one policy for the 6-word subset, trained on variation 00 and evaluated on 01 (clips it
