@@ -191,41 +191,55 @@ def read_summary_rows(path: Path) -> list[dict[str, Any]]:
 
 
 def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> None:
-    """Mean success vs budget per vocabulary × decoder × controller × strategy (paper values
-    as markers)."""
+    """Mean success vs budget: one panel per robot (rows) × vocabulary (columns), a colour per
+    decoder × adaptation, solid feedback-aware, dashed naive, the paper's values as markers and
+    one legend under the panels (it covered the curves when it sat inside one)."""
     # heavy: matplotlib, for the summary and the report fragment only (not the report stage)
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
-    vocabs = sorted({r["vocab"] for r in results}, key=int)
-    fig, axes = plt.subplots(1, len(vocabs), figsize=(5.5 * len(vocabs), 4), squeeze=False)
-    for ax, vocab in zip(axes[0], vocabs, strict=True):
-        curves: dict[tuple[str, str, str], list] = {}
-        budgets = None
-        for r in results:
-            if r["vocab"] != vocab:
-                continue
-            budgets = r["budgets_s"]
-            for run in r["runs"]:
-                step = float(run.get("adaptation_db", 0.0))
-                curves.setdefault((run["decoder"], run["controller"], step, r["strategy"]),
-                                  []).append(run["success_curve"])
-        colours = {}
-        for (decoder, controller, step, strategy), values in sorted(curves.items()):
-            colour = colours.setdefault((decoder, controller, step), f"C{len(colours)}")
-            adapts = f", +{step:g} dB/failure" if step else ""
-            ax.plot(budgets, 100 * np.mean(values, axis=0), color=colour,
-                    ls="-" if strategy == "feedback_aware" else "--",
-                    label=f"{decoder}, {controller}{adapts}, {strategy}")
-        if budgets is not None and vocab in PAPER_SUCCESS:
-            ax.plot([budgets[-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10, label="paper")
-        ax.set(title=f"vocabulary {vocab}", xlabel="time budget (s)",
-               ylabel="episodes succeeded (%)", ylim=(0, 100))
-        ax.grid(alpha=0.3)
-        ax.legend(fontsize=7)
-    fig.tight_layout()
+    curves: dict[tuple[str, str, str, float, str], list] = {}
+    budgets: dict[str, Any] = {}
+    for r in results:
+        budgets[r["vocab"]] = r["budgets_s"]
+        for run in r["runs"]:
+            key = (run["controller"], r["vocab"], run["decoder"],
+                   float(run.get("adaptation_db", 0.0)), r["strategy"])
+            curves.setdefault(key, []).append(run["success_curve"])
+    vocabs = sorted(budgets, key=int)
+    controllers = sorted({k[0] for k in curves})
+    colours: dict[tuple[str, float], str] = {}
+    for _, _, decoder, step, _ in sorted(curves):
+        colours.setdefault((decoder, step), f"C{len(colours)}")
+    fig, axes = plt.subplots(len(controllers), len(vocabs), squeeze=False, sharex=True,
+                             figsize=(5.5 * len(vocabs), 3.0 * len(controllers) + 1.4))
+    for row, controller in enumerate(controllers):
+        for col, vocab in enumerate(vocabs):
+            ax = axes[row][col]
+            for (c, v, decoder, step, strategy), values in sorted(curves.items()):
+                if (c, v) != (controller, vocab):
+                    continue
+                adapts = f", +{step:g} dB/failure" if step else ""
+                ax.plot(budgets[vocab], 100 * np.mean(values, axis=0),
+                        color=colours[(decoder, step)],
+                        ls="-" if strategy == "feedback_aware" else "--",
+                        label=f"{decoder}{adapts}, {strategy}")
+            if vocab in PAPER_SUCCESS:
+                ax.plot([budgets[vocab][-1]], [100 * PAPER_SUCCESS[vocab]], "k*", ms=10,
+                        label="paper")
+            ax.set(title=f"{vocab} words, {controller} robot", ylim=(0, 100))
+            if row == len(controllers) - 1:
+                ax.set_xlabel("time budget (s)")
+            if col == 0:
+                ax.set_ylabel("episodes succeeded (%)")
+            ax.grid(alpha=0.3)
+    handles, labels = axes[0][0].get_legend_handles_labels()
+    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7,
+               frameon=False)
+    legend_rows = -(-len(labels) // min(4, max(len(labels), 1)))
+    fig.tight_layout(rect=(0, min(0.45, 0.035 * legend_rows + 0.02), 1, 1))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90)
     plt.close(fig)
