@@ -42,19 +42,23 @@ def provenance(results: Path) -> dict[str, tuple[str, str]]:
     return {r["clip"]: (r["source"], r["split"] or "-") for r in rows}
 
 
+def is_feasible(row: dict[str, str]) -> bool:
+    return row["feasible"] in ("True", "1", "true")
+
+
 def shares(rows: list[dict[str, str]], key: str) -> dict[tuple[str, str], dict[str, float]]:
-    """Per (source, split): clips, feasible share, within-torque share, mean ZMP-outside share,
-    the commonest first reason."""
+    """Per (source, split): clips, feasible share, within-torque share, median peak torque ratio,
+    mean share of frames with an unsupported base wrench, the commonest first reason."""
     groups: dict[tuple[str, str], list[dict[str, str]]] = defaultdict(list)
     for row in rows:
         groups[row[key]].append(row)
     out = {}
     for group, members in sorted(groups.items()):
         reasons = Counter(m["diagnosis"].split(";")[0].split(" ")[0] for m in members
-                          if m["feasible"] not in ("True", "1", "true"))
+                          if not is_feasible(m))
         out[group] = {
             "clips": len(members),
-            "feasible": sum(m["feasible"] in ("True", "1", "true") for m in members) / len(members),
+            "feasible": sum(map(is_feasible, members)) / len(members),
             "within_torque": sum(float(m["peak_torque_ratio"]) <= 1.0 for m in members)
             / len(members),
             "median_peak_torque_ratio": sorted(float(m["peak_torque_ratio"])

@@ -7,6 +7,7 @@ from __future__ import annotations
 
 import csv
 import json
+import math
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from typing import Any
@@ -236,9 +237,9 @@ def plot_success_curves(results: Sequence[Mapping[str, Any]], path: Path) -> Non
                 ax.set_ylabel("episodes succeeded (%)")
             ax.grid(alpha=0.3)
     handles, labels = axes[0][0].get_legend_handles_labels()
-    fig.legend(handles, labels, loc="lower center", ncol=min(4, len(labels)), fontsize=7,
-               frameon=False)
-    legend_rows = -(-len(labels) // min(4, max(len(labels), 1)))
+    ncol = max(1, min(4, len(labels)))
+    fig.legend(handles, labels, loc="lower center", ncol=ncol, fontsize=7, frameon=False)
+    legend_rows = math.ceil(len(labels) / ncol)
     fig.tight_layout(rect=(0, min(0.45, 0.035 * legend_rows + 0.02), 1, 1))
     with atomic_path(path) as tmp:
         fig.savefig(tmp, dpi=90)
