@@ -29,6 +29,9 @@ tracking:
   # null: sqlite:///results/mlflow.db (MLFLOW_TRACKING_URI, when set, wins over both).
   uri: null
   experiment: e2h
+  # true: jobs' runs are written to MLflow when the invocation ends (saves ~3.5 CPU s per job);
+  # false: each job writes its own run as it finishes.
+  deferred: true
 
 # motion:                       # human motion source (default: the built-in synthetic library)
 #   source: bvh                 # synthetic | amass | bvh

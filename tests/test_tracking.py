@@ -158,8 +158,72 @@ def test_a_command_outside_snakemake_is_its_own_invocation(mlflow_uri, monkeypat
     outer = start_invocation(CONFIG, new_invocation_id())
     with standalone_invocation(CONFIG, "e2h live run"):
         log_run(CONFIG, RunKey("live", subject="03", vocab="6"))
+    assert finish_invocation(CONFIG, success=True) == outer  # writes the job's deferred run
     assert find_runs(CONFIG, RunKey("live", subject="03", vocab="6"))[0].data.tags[PARENT_TAG] \
         == outer
+
+
+def test_a_job_defers_its_run_without_importing_mlflow_and_the_invocation_writes_it(
+        mlflow_uri, monkeypatch, tmp_path):
+    """Inside an invocation a job's run waits in the journal (the job never imports MLflow); the
+    invocation's end writes it with the job's own span, metrics and artefacts, the newest of a
+    re-run key only, and leaves the journal empty."""
+    import subprocess
+    import sys
+
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    parent = start_invocation(CONFIG, new_invocation_id())
+    table, figure = tmp_path / "table.tsv", tmp_path / "figure.txt"
+    table.write_text("a\tb\n1\t2\n")
+    figure.write_text("v1\n")
+    job = f"""
+import sys, time
+from e2h.tracking import RunKey, log_run, mark_job_start
+mark_job_start(time.time() - 5.0)
+config = {CONFIG!r}
+log_run(config, RunKey("decode", subject="02", vocab="6"), artifacts=[{str(figure)!r}],
+        metrics={{"top1": 0.25, "bad": float("nan")}}, metric_history={{"loss": [2.0, 1.0]}})
+log_run(config, RunKey("decode", subject="01", vocab="6"), params={{"n": 1}},
+        artifacts=[{str(table)!r}, {str(figure)!r}])
+log_run(config, RunKey("decode", subject="01", vocab="6"), metrics={{"top1": 0.5}},
+        artifacts=[{str(table)!r}])
+assert not any(m == "mlflow" or m.startswith("mlflow.") for m in sys.modules), "imported"
+"""
+    subprocess.run([sys.executable, "-c", job], check=True, env=os.environ.copy())
+    journal = tmp_path / "mlflow.db.journal"
+    assert len(list(journal.glob("*.json"))) == 3
+    assert find_runs(CONFIG, stage="decode") == []  # nothing written before the end
+    figure.write_text("v2, rewritten by a later job\n")  # not the file sub-02's job logged
+    os.utime(table, (time.time() + 60, time.time() + 60))  # Snakemake touches every output
+
+    assert finish_invocation(CONFIG, success=True) == parent
+    from mlflow.tracking import MlflowClient
+
+    assert list(journal.glob("*.json")) == []
+    runs = {r.data.tags["subject"]: r for r in find_runs(CONFIG, stage="decode")}
+    assert set(runs) == {"01", "02"}
+    first, second = runs["01"], runs["02"]
+    assert first.data.metrics["top1"] == 0.5 and "n" not in first.data.params  # the re-run won
+    assert first.data.tags[PARENT_TAG] == parent == second.data.tags[PARENT_TAG]
+    assert second.data.metrics["top1"] == 0.25 and "bad" not in second.data.metrics
+    assert second.data.metrics["job_wall_s"] >= 5.0
+    assert second.info.end_time - second.info.start_time >= 5000  # the job's span, not the flush's
+    assert first.info.start_time > second.info.end_time  # the re-run's own span
+    history = MlflowClient(tracking_uri=mlflow_uri).get_metric_history(second.info.run_id, "loss")
+    assert [m.value for m in history] == [2.0, 1.0]
+
+    client = MlflowClient(tracking_uri=mlflow_uri)
+    assert [a.path for a in client.list_artifacts(first.info.run_id)] == ["table.tsv"]
+    assert client.list_artifacts(second.info.run_id) == []  # rewritten since: not attached
+
+
+def test_deferred_off_logs_at_once_inside_an_invocation(mlflow_uri, monkeypatch):
+    monkeypatch.setenv(INVOCATION_ENV, "")  # no invocation; restored afterwards
+    config = {**CONFIG, "tracking": {**CONFIG["tracking"], "deferred": False}}
+    parent = start_invocation(config, new_invocation_id())
+    run_id = log_run(config, RunKey("decode", subject="01", vocab="6"))
+    [run] = find_runs(config, stage="decode")
+    assert run.info.run_id == run_id and run.data.tags[PARENT_TAG] == parent
 
 
 def tiny_run_tracking_problems(workdir) -> list[str]:
@@ -183,10 +247,12 @@ def tiny_run_tracking_problems(workdir) -> list[str]:
         longest[stage] = max(longest.get(stage, 0.0), duration)
         wall = run.data.metrics.get("job_wall_s", 0.0)
         rss = run.data.metrics.get("job_peak_rss_mb", 0.0)
-        if wall < 1.0 or rss < 50 or duration > wall + 1:
+        # a run that spans its job includes the process's start-up and imports (≥ 0.4 s
+        # measured; a light job that defers its run to the journal is under 1 s in all)
+        if wall < 0.2 or rss < 50 or duration > wall + 1:
             problems.append(f"{run.info.run_name}: {duration:.2f} s, job {wall} s, {rss} MB")
     # a job's first run spans its start-up (a job with several runs splits its time among them)
-    problems += [f"{stage}: longest run {d:.2f} s" for stage, d in longest.items() if d < 1.0]
+    problems += [f"{stage}: longest run {d:.2f} s" for stage, d in longest.items() if d < 0.2]
     tiny = load_config(overrides={"preset": "tiny"})["synth"]["eeg"]
     n_runs = tiny["n_subjects"] * tiny["n_sessions"] * tiny["runs_per_session"]
     expected = {"preprocess_run": n_runs, "decode_features": tiny["n_subjects"],

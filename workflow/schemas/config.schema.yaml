@@ -459,6 +459,10 @@ properties:
         description: Artefact location of a new experiment; null → <results_dir>/mlartifacts.
         type: [string, "null"]
         default: null
+      deferred:
+        description: "A snakemake job writes its run to a journal beside the store (<db>.journal/) and the invocation's end writes them all to MLflow in one process: saves each job ~3.5 CPU s of MLflow import and store opening. false: every job logs its run itself when it ends (runs appear while the workflow runs)."
+        type: boolean
+        default: true
 
   report:
     type: object

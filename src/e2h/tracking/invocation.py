@@ -43,17 +43,17 @@ def _parent_runs(client, experiment_id: str, invocation: str) -> list:
                               f"and tags.`e2h.role` = 'invocation'", max_results=10)
 
 
-def find_or_create_parent(client, experiment: str, config: Mapping[str, Any],
-                           invocation: str, params: Mapping[str, Any] | None = None,
+def find_or_create_parent(client, experiment: str, invocation: str, *, config_hash: str,
+                           preset: str = "", params: Mapping[str, Any] | None = None,
                            program: str = "snakemake") -> str:
-    """The parent run of ``invocation`` (created if there is none yet). Callers hold the
-    backend lock, or are the one process of the invocation (the Snakefile's onstart)."""
+    """The parent run of ``invocation`` (created if there is none yet, tagged with the
+    invocation's ``config_hash`` and ``preset``). Callers hold the backend lock, or are the one
+    process of the invocation (the Snakefile's hooks)."""
     found = _parent_runs(client, experiment, invocation)
     if found:
         return found[0].info.run_id
     tags = {INVOCATION_TAG: invocation, "e2h.role": "invocation",
-            "config_hash": config_hash(config), "git_commit": git_commit(),
-            "preset": str(config.get("preset", ""))}
+            "config_hash": config_hash, "git_commit": git_commit(), "preset": preset}
     run = client.create_run(experiment, run_name=_invocation_name(invocation, program), tags=tags)
     batch = [(k, str(v)[:6000]) for k, v in (params or {}).items()]
     if batch:
@@ -67,26 +67,35 @@ def start_invocation(config: Mapping[str, Any], invocation: str | None = None,
                      command: Sequence[str] | None = None, program: str = "snakemake") -> str:
     """Create the parent run of this invocation of ``program`` (``E2H_INVOCATION``, or a new id
     that is then exported). Returns the parent's run id."""
+    from e2h.tracking.runs import write_pending_runs  # runs imports this module
+
     invocation = invocation or os.environ.get(INVOCATION_ENV) or new_invocation_id()
     os.environ[INVOCATION_ENV] = invocation
     uri = tracking_uri(config)
     params = {"command": " ".join(command if command is not None else sys.argv)}
     with backend_lock(uri):
         mlflow = mlflow_client(uri)
-        return find_or_create_parent(mlflow, experiment_id(mlflow, config), config, invocation,
-                                     params, program)
+        write_pending_runs(mlflow, config)  # left by an invocation that was killed
+        return find_or_create_parent(mlflow, experiment_id(mlflow, config), invocation,
+                                     config_hash=config_hash(config),
+                                     preset=str(config.get("preset", "")), params=params,
+                                     program=program)
 
 
 def finish_invocation(config: Mapping[str, Any], success: bool,
                       invocation: str | None = None) -> str | None:
-    """Mark the invocation's parent run FINISHED (or FAILED); its run id, or None if there is
-    no parent (e.g. no job logged)."""
+    """Write the runs its jobs deferred (see :mod:`e2h.tracking.journal`), then mark the
+    invocation's parent run FINISHED (or FAILED); its run id, or None if there is no parent
+    (e.g. no job logged)."""
+    from e2h.tracking.runs import write_pending_runs  # runs imports this module
+
     invocation = invocation or os.environ.get(INVOCATION_ENV)
     if not invocation:
         return None
     uri = tracking_uri(config)
     with backend_lock(uri):
         mlflow = mlflow_client(uri)
+        write_pending_runs(mlflow, config)
         experiment = mlflow.get_experiment_by_name(experiment_name(config))
         if experiment is None:
             return None

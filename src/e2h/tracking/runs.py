@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import logging
 import os
 from collections.abc import Iterable, Mapping, Sequence
 from dataclasses import dataclass, field
@@ -11,18 +12,32 @@ from typing import Any
 from e2h.config import config_hash
 from e2h.tracking.invocation import drop_empty_parents, find_or_create_parent
 from e2h.tracking.job import job_resources, mark_run_end, run_span
+from e2h.tracking.journal import (
+    ArtifactFile,
+    RunRecord,
+    journal_dir,
+    latest_per_key,
+    pending_records,
+    write_record,
+)
 from e2h.tracking.store import (
     INVOCATION_ENV,
     INVOCATION_TAG,
     PARENT_TAG,
     RUN_KEY_TAG,
+    artifact_root,
     backend_lock,
     experiment_id,
+    experiment_name,
     finite,
     git_commit,
     mlflow_client,
+    results_dir,
+    tracking_settings,
     tracking_uri,
 )
+
+log = logging.getLogger(__name__)
 
 
 @dataclass(frozen=True)
@@ -64,12 +79,14 @@ def log_run(
     metric_history: Mapping[str, Sequence[float]] | None = None,
     artifacts: Iterable[Path | str] = (),
     extra_tags: Mapping[str, str] | None = None,
-) -> str:
+) -> str | None:
     """Log one finished rule as an MLflow run, replacing any earlier run with the same key.
 
     The run is a child of the invocation's parent run when ``E2H_INVOCATION`` is set (as in
     every job of a ``snakemake`` run); it spans the job (see the module docstring) and gets
-    the metrics ``job_wall_s`` and ``job_peak_rss_mb``.
+    the metrics ``job_wall_s`` and ``job_peak_rss_mb``. Inside an invocation with
+    ``tracking.deferred`` the run goes to the journal and is written when the invocation ends
+    (:mod:`e2h.tracking.journal`).
 
     Args:
         config: the effective configuration (its hash becomes the ``config_hash`` tag).
@@ -80,60 +97,101 @@ def log_run(
         artifacts: files to attach (reports, tables, figures).
         extra_tags: more tags (they win over the standard ones).
     Returns:
-        The new run id.
+        The new run id; None when the run was deferred to the journal.
     """
+    start, end = run_span()
+    invocation = os.environ.get(INVOCATION_ENV) or None
+    record = RunRecord(
+        uri=tracking_uri(config), experiment=experiment_name(config),
+        artifact_root=artifact_root(config), config_hash=config_hash(config),
+        run_name=key.name, run_key=key.name,
+        tags={**key.tags(), "config_hash": config_hash(config), "git_commit": git_commit(),
+              **(extra_tags or {})},
+        start=start, end=end, invocation=invocation,
+        params={k: str(v)[:6000] for k, v in (params or {}).items()},
+        metrics={k: float(v) for k, v in {**job_resources(), **(metrics or {})}.items()
+                 if finite(v)},
+        metric_history={name: [float(v) for v in series if finite(v)]
+                        for name, series in (metric_history or {}).items()},
+        artifacts=[ArtifactFile.of(path) for path in artifacts],
+        preset=str(config.get("preset", "")))
+    mark_run_end(end)
+    if invocation and tracking_settings(config).deferred:
+        write_record(journal_dir(record.uri, results_dir(config)), record)
+        return None
+    with backend_lock(record.uri):
+        return write_run(mlflow_client(record.uri), record)
+
+
+def write_run(mlflow, record: RunRecord) -> str:
+    """Create ``record``'s run (its parent found or created, earlier runs of its key deleted,
+    former parents left childless deleted). The caller holds the backend lock."""
     from mlflow.entities import Metric, Param  # heavy: see store.mlflow_client
 
-    start, end = run_span()
-    metrics = {**job_resources(), **(metrics or {})}
-    uri = tracking_uri(config)
-    tags = key.tags() | {"config_hash": config_hash(config), "git_commit": git_commit()}
-    invocation = os.environ.get(INVOCATION_ENV)
-    with backend_lock(uri):
-        mlflow = mlflow_client(uri)
-        experiment = experiment_id(mlflow, config)
-        if invocation:
-            tags[INVOCATION_TAG] = invocation
-            tags[PARENT_TAG] = find_or_create_parent(mlflow, experiment, config, invocation)
-        tags.update(extra_tags or {})
-        former_parents = set()
-        locked = uri.startswith("sqlite:///")
-        for old in mlflow.search_runs([experiment], f"tags.`{RUN_KEY_TAG}` = '{key.name}'",
-                                      max_results=10_000):
-            if not locked and old.info.status == "RUNNING":
-                continue  # a concurrent writer's run in progress: _keep_one_run settles it
-            mlflow.delete_run(old.info.run_id)
-            former_parents.add(old.data.tags.get(PARENT_TAG))
-        former_parents -= {None, tags.get(PARENT_TAG)}
-        drop_empty_parents(mlflow, experiment, former_parents)
-        run = mlflow.create_run(experiment, start_time=int(start * 1000), run_name=key.name,
-                                tags=tags)
-        run_id = run.info.run_id
-        now = int(end * 1000)
-        batch_metrics = [Metric(k, float(v), now, 0) for k, v in metrics.items() if finite(v)]
-        for name, series in (metric_history or {}).items():
-            batch_metrics += [Metric(name, float(v), now, step) for step, v in enumerate(series)
-                              if finite(v)]
-        batch_params = [Param(k, str(v)[:6000]) for k, v in (params or {}).items()]
-        # MLflow caps a batch at 1000 metrics and 100 params.
-        for first in range(0, len(batch_metrics), 1000):
-            mlflow.log_batch(run_id, metrics=batch_metrics[first:first + 1000])
-        for first in range(0, len(batch_params), 100):
-            mlflow.log_batch(run_id, params=batch_params[first:first + 100])
-        for path in artifacts:
-            mlflow.log_artifact(run_id, str(path))
-        mlflow.set_terminated(run_id, end_time=now)
-        _keep_one_run(mlflow, experiment, key)
-    mark_run_end(end)
+    experiment = experiment_id(mlflow, {"tracking": {"experiment": record.experiment,
+                                                     "artifact_root": record.artifact_root}})
+    tags = dict(record.tags)
+    if record.invocation:
+        tags[INVOCATION_TAG] = record.invocation
+        tags.setdefault(PARENT_TAG, find_or_create_parent(
+            mlflow, experiment, record.invocation, config_hash=record.config_hash,
+            preset=record.preset))
+    former_parents = set()
+    locked = record.uri.startswith("sqlite:///")
+    for old in mlflow.search_runs([experiment], f"tags.`{RUN_KEY_TAG}` = '{record.run_key}'",
+                                  max_results=10_000):
+        if not locked and old.info.status == "RUNNING":
+            continue  # a concurrent writer's run in progress: _keep_one_run settles it
+        mlflow.delete_run(old.info.run_id)
+        former_parents.add(old.data.tags.get(PARENT_TAG))
+    former_parents -= {None, tags.get(PARENT_TAG)}
+    drop_empty_parents(mlflow, experiment, former_parents)
+    run = mlflow.create_run(experiment, start_time=int(record.start * 1000),
+                            run_name=record.run_name, tags=tags)
+    run_id = run.info.run_id
+    now = int(record.end * 1000)
+    batch_metrics = [Metric(k, v, now, 0) for k, v in record.metrics.items()]
+    for name, series in record.metric_history.items():
+        batch_metrics += [Metric(name, v, now, step) for step, v in enumerate(series)]
+    batch_params = [Param(k, v) for k, v in record.params.items()]
+    # MLflow caps a batch at 1000 metrics and 100 params.
+    for first in range(0, len(batch_metrics), 1000):
+        mlflow.log_batch(run_id, metrics=batch_metrics[first:first + 1000])
+    for first in range(0, len(batch_params), 100):
+        mlflow.log_batch(run_id, params=batch_params[first:first + 100])
+    for artifact in record.artifacts:
+        if artifact.unchanged():
+            mlflow.log_artifact(run_id, artifact.path)
+        else:
+            log.warning("run %s: artefact %s changed or vanished since its job logged it; "
+                        "not attached", record.run_name, artifact.path)
+    mlflow.set_terminated(run_id, end_time=now)
+    _keep_one_run(mlflow, experiment, record.run_key)
     return run_id
 
 
-def _keep_one_run(client, experiment_id: str, key: RunKey) -> None:
+def write_pending_runs(mlflow, config: Mapping[str, Any] | None) -> int:
+    """Write the journal's pending runs (see :mod:`e2h.tracking.journal`) to the store of
+    ``mlflow``, the newest record of each run key only; each record is deleted once written.
+    The caller holds the backend lock. Returns the number of runs written."""
+    directory = journal_dir(tracking_uri(config), results_dir(config))
+    newest, superseded = latest_per_key(pending_records(directory))
+    for path in superseded:
+        path.unlink(missing_ok=True)
+    for path, record in newest:
+        write_run(mlflow, record)
+        path.unlink(missing_ok=True)
+    if newest:
+        log.info("MLflow: wrote %d runs deferred by this invocation's jobs", len(newest))
+    return len(newest)
+
+
+def _keep_one_run(client, experiment_id: str, run_key: str) -> None:
     """Without the SQLite lock (a tracking server), two jobs logging the same key at once can
     both create a run. Each writer, after logging, deletes every active run of the key but the
     greatest by (start time, run id): whatever the interleaving, the last writer to look sees
     every run, and all writers agree on the survivor, so exactly one remains."""
-    runs = client.search_runs([experiment_id], f"tags.`{RUN_KEY_TAG}` = '{key.name}'",
+    runs = client.search_runs([experiment_id], f"tags.`{RUN_KEY_TAG}` = '{run_key}'",
                               max_results=10_000)
     if len(runs) < 2:
         return

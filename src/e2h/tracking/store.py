@@ -31,14 +31,16 @@ EXPERIMENT_KIND = "custom_model_development"
 @dataclass(frozen=True, kw_only=True)
 class TrackingSettings:
     """Where runs go: ``uri`` (null → SQLite under results/), ``experiment``, ``artifact_root``
-    (null → results/mlartifacts)."""
+    (null → results/mlartifacts); ``deferred``: a ``snakemake`` job's run waits in the journal
+    until the invocation ends (:mod:`e2h.tracking.journal`)."""
 
     uri: str | None = None
     experiment: str = "e2h"
     artifact_root: str | None = None
+    deferred: bool = True
 
 
-def _settings(config: Mapping[str, Any] | None) -> TrackingSettings:
+def tracking_settings(config: Mapping[str, Any] | None) -> TrackingSettings:
     """The config's ``tracking`` section. Every job's config carries it (``stage_config``); a
     config without one (library use, ``None``) logs where the schema's defaults say."""
     if config is None or "tracking" not in config:
@@ -51,13 +53,13 @@ def tracking_uri(config: Mapping[str, Any] | None = None) -> str:
     env = os.environ.get("MLFLOW_TRACKING_URI")
     if env:
         return env
-    configured = _settings(config).uri
+    configured = tracking_settings(config).uri
     if configured:
         return str(configured)
-    return f"sqlite:///{_results_dir(config) / 'mlflow.db'}"
+    return f"sqlite:///{results_dir(config) / 'mlflow.db'}"
 
 
-def _results_dir(config: Mapping[str, Any] | None) -> Path:
+def results_dir(config: Mapping[str, Any] | None) -> Path:
     """``results_dir`` (a job's config always carries it; the schema default otherwise)."""
     given = (config or {}).get("results_dir")
     results = Path(given if given is not None else schema_default("results_dir"))
@@ -100,10 +102,10 @@ def mlflow_client(uri: str):
 
 def artifact_root(config: Mapping[str, Any] | None = None) -> str:
     """Artefact location of a new experiment: ``tracking.artifact_root`` or results/mlartifacts."""
-    configured = _settings(config).artifact_root
+    configured = tracking_settings(config).artifact_root
     if configured:
         return str(configured)
-    return (_results_dir(config) / "mlartifacts").as_uri()
+    return (results_dir(config) / "mlartifacts").as_uri()
 
 
 def experiment_id(client, config: Mapping[str, Any] | None) -> str:
@@ -133,7 +135,7 @@ def find_runs(config: Mapping[str, Any] | None, key: Any = None, **tags: str) ->
 
 
 def experiment_name(config: Mapping[str, Any] | None) -> str:
-    return _settings(config).experiment
+    return tracking_settings(config).experiment
 
 
 def finite(value: Any) -> bool:
