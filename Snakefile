@@ -14,6 +14,8 @@ include: "workflow/rules/report.smk"
 # MLflow: one parent run per invocation that runs jobs (e2h.tracking). onstart runs in the main
 # process only (spawned and cluster jobs get --no-hooks); it exports E2H_INVOCATION, which every
 # job inherits (local shells and sbatch alike), so each stage run becomes the parent's child.
+# With tracking.deferred the jobs leave their runs in a journal beside the store, and
+# onsuccess/onerror (finish_invocation) write them before closing the parent run.
 onstart:
     from e2h import tracking
 
