@@ -45,3 +45,25 @@ def test_recover_joints_matches_the_numpy_inverse():
     feats = joints_to_features(joints)
     back = recover_joints(torch.from_numpy(feats)[None])[0].numpy()
     np.testing.assert_allclose(back, features_to_joints(feats), atol=1e-9)
+
+
+def test_dead_code_resets_are_counted_and_fresh_codes_come_from_the_batch():
+    """A code no latent chooses falls below the EMA-count threshold and is restarted; the
+    quantiser counts the codes each update reset."""
+    from e2h.motion.generate.tokenizer import EMAQuantizer
+
+    torch.manual_seed(0)
+    quantizer = EMAQuantizer(n_codes=8, code_dim=2, decay=0.9, dead_code_threshold=1.0)
+    quantizer.train()
+    near_origin = 0.01 * torch.randn(1, 2, 64)  # (B, D, T'): every latent near one point
+    quantizer(near_origin)  # initialises the codebook from these latents
+    quantizer.codebook[1:] += 100.0  # seven codes far from every latent: never chosen
+    quantizer(near_origin)
+    assert quantizer.last_resets == 7
+    assert torch.equal(quantizer.ema_count[1:], torch.ones(7))  # restarted
+    assert float(quantizer.ema_count[0]) > 1.0  # the one code in use keeps its count
+
+
+def test_tokenizer_history_records_dead_code_resets(models):
+    resets = models["history"]["dead_code_resets"]
+    assert len(resets) == len(models["history"]["loss"]) and min(resets) >= 0

@@ -130,6 +130,7 @@ class EMAQuantizer(nn.Module):
         self.register_buffer("ema_count", torch.ones(n_codes))
         self.register_buffer("ema_sum", torch.zeros(n_codes, code_dim))
         self.register_buffer("initialised", torch.zeros((), dtype=torch.bool))
+        self.last_resets = 0  # codes reset by the latest update (a training diagnostic)
 
     def nearest(self, flat: torch.Tensor) -> torch.Tensor:
         """Code index (N,) of each latent (N, D)."""
@@ -157,6 +158,7 @@ class EMAQuantizer(nn.Module):
         self.codebook.copy_(self.ema_sum / count[:, None])
         dead = self.ema_count < self.dead_code_threshold
         n_dead = int(dead.sum())
+        self.last_resets = n_dead
         if n_dead:
             fresh = self._random_rows(flat, n_dead)
             self.codebook[dead] = fresh

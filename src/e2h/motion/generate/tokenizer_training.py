@@ -94,7 +94,8 @@ def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_wei
         loss = loss + position_weight * pos
     return loss, {"loss": float(loss.detach()), "recon": float(rec.detach()),
                   "commit": float(commit.detach()), "vel": float(vel.detach()),
-                  "position_m": float(pos.detach()), "perplexity": float(perplexity)}
+                  "position_m": float(pos.detach()), "perplexity": float(perplexity),
+                  "dead_code_resets": float(model.quantizer.last_resets)}
 
 
 def _windows(features: Sequence[np.ndarray], window: int, batch: int,
@@ -150,7 +151,8 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
                                                  * 0.5 * (1 + math.cos(math.pi * s
                                                                        / training.steps)))
     history: dict[str, list[float]] = {k: [] for k in ("loss", "recon", "commit", "vel",
-                                                       "position_m", "perplexity")}
+                                                       "position_m", "perplexity",
+                                                       "dead_code_resets")}
     running: dict[str, float] = {}
     w = None
     if weights is not None:
