@@ -108,7 +108,8 @@ ready.touch()
 deadline = time.time() + 300
 while not go.exists() and time.time() < deadline:
     time.sleep(0.01)
-log_run({"tracking": {"experiment": "e2h-server"}, "results_dir": sys.argv[4]},
+log_run({"tracking": {"experiment": "e2h-server", "deferred": sys.argv[5] == "deferred"},
+         "results_dir": sys.argv[4]},
         RunKey("decode", subject=subject, vocab="6"), metrics={"top1": float(subject)})
 """
 
@@ -155,14 +156,16 @@ def mlflow_server(tmp_path):
         log.close()
 
 
-def _log_concurrently(tmp_path: Path, uri: str, subjects: list[str], env: dict) -> None:
-    """One child process per subject; all released at once after each has imported MLflow."""
+def _log_concurrently(tmp_path: Path, uri: str, subjects: list[str], env: dict,
+                      mode: str) -> None:
+    """One child process per subject; all released at once after each has imported MLflow;
+    ``mode`` "deferred" or "immediate" (``tracking.deferred``)."""
     go = tmp_path / f"go-{'-'.join(subjects)}-{time.monotonic_ns()}"
     children = []
     for i, subject in enumerate(subjects):
         ready = go.with_name(f"{go.name}-ready{i}")
         children.append((ready, subprocess.Popen(
-            [sys.executable, "-c", _CHILD, str(ready), str(go), subject, str(tmp_path)],
+            [sys.executable, "-c", _CHILD, str(ready), str(go), subject, str(tmp_path), mode],
             env=env, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True)))
     deadline = time.time() + 300
     while not all(r.exists() for r, _ in children) and time.time() < deadline:
@@ -176,18 +179,32 @@ def _log_concurrently(tmp_path: Path, uri: str, subjects: list[str], env: dict) 
 
 
 @pytest.mark.slow  # ~30 s: a server start and three MLflow imports
-def test_concurrent_jobs_log_to_a_tracking_server(mlflow_server, tmp_path, monkeypatch):
-    from e2h.tracking import INVOCATION_ENV, PARENT_TAG, find_runs, start_invocation
+@pytest.mark.parametrize("mode", ["immediate", "deferred"])
+def test_concurrent_jobs_log_to_a_tracking_server(mlflow_server, tmp_path, monkeypatch, mode):
+    """Jobs logging at once to a server keep one run per key; deferred (a cluster's jobs), their
+    runs wait in the shared results folder's journal until the head ends the invocation."""
+    from e2h.tracking import (
+        INVOCATION_ENV,
+        PARENT_TAG,
+        find_runs,
+        finish_invocation,
+        start_invocation,
+    )
 
     monkeypatch.setenv("MLFLOW_TRACKING_URI", mlflow_server)
     monkeypatch.setenv(INVOCATION_ENV, "")  # restored after the test
-    config = {"tracking": {"experiment": "e2h-server"}, "results_dir": str(tmp_path)}
+    config = {"tracking": {"experiment": "e2h-server", "deferred": mode == "deferred"},
+              "results_dir": str(tmp_path)}
     parent = start_invocation(config, command=["snakemake", "--cores", "2"])
     env = {**os.environ, "MLFLOW_TRACKING_URI": mlflow_server}
     assert env[INVOCATION_ENV]
 
     # three jobs released at once: two log the same key, one another (a re-run racing a run)
-    _log_concurrently(tmp_path, mlflow_server, ["1", "1", "2"], env)
+    _log_concurrently(tmp_path, mlflow_server, ["1", "1", "2"], env, mode)
+    if mode == "deferred":
+        assert find_runs(config, stage="decode") == []
+        assert len(list((tmp_path / "mlflow.journal").glob("*.json"))) == 3
+        assert finish_invocation(config, success=True) == parent
     runs = find_runs(config, stage="decode")
     assert sorted(r.data.tags["subject"] for r in runs) == ["1", "2"]
     assert {r.data.tags[PARENT_TAG] for r in runs} == {parent}
