@@ -45,6 +45,8 @@ def main() -> None:
     parser.add_argument("--library-only", action="store_true",
                         help="stop after the library (and its robot clips)")
     parser.add_argument("--reuse-synth", action="store_true", help="synthetic library exists")
+    parser.add_argument("--keep-tokenizer", action="store_true",
+                        help="reuse the workdir's training set and tokenizer (train the rest)")
     parser.add_argument("--no-robot-library", action="store_true",
                         help="do not retarget the library (no 'robot library' row)")
     args = parser.parse_args()
@@ -97,11 +99,12 @@ def main() -> None:
     summary = {n: str(paths.motion_model_summary(n)) for n in ("tokenizer", "lm", "judge")}
     train = str(paths.motion_training_set)
     if not args.evaluate_only:
-        step("motion-training-set", ["motion", "training-set", "--config-json", cfg, "--library",
-                                     *library, "--out", train])
-        step("train-motion-tokenizer", ["motion", "train-tokenizer", "--config-json", cfg,
-                                        "--training-set", train, "--out", model["tokenizer"],
-                                        "--summary", summary["tokenizer"]])
+        if not args.keep_tokenizer:
+            step("motion-training-set", ["motion", "training-set", "--config-json", cfg,
+                                         "--library", *library, "--out", train])
+            step("train-motion-tokenizer", ["motion", "train-tokenizer", "--config-json", cfg,
+                                            "--training-set", train, "--out", model["tokenizer"],
+                                            "--summary", summary["tokenizer"]])
         step("train-motion-judge", ["motion", "train-judge", "--config-json", cfg, "--training-set",
                                     train, "--out", model["judge"], "--summary", summary["judge"]])
         step("train-motion-lm", ["motion", "train-lm", "--config-json", cfg, "--training-set",
