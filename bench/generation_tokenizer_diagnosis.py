@@ -2,6 +2,7 @@
 
 Run by hand (one torch thread; a few CPU minutes at the default preset's sizes):
     ./e2h-env python bench/generation_tokenizer_diagnosis.py ['{"motion": {...}}'] [--save F]
+        [--results DIR]
 
 Trains the tokenizer of the default preset (plus the JSON overrides) on the synthetic training
 clips (``synthetic_training_clips``, what ``motion-training-set`` writes when the library
@@ -11,6 +12,12 @@ integrated from the decoded root channels, as ``evaluate-motion-generation``), r
 with the reference's four root channels put back (what is left without root drift), and
 without quantisation (encoder → decoder); the codes used and the training perplexity; the
 worst keywords; and the error by third of the clip (drift grows with time).
+
+With ``--results DIR`` (a finished run's results folder, e.g. of a mixed motion-capture library)
+it trains on that run's training set as ``train-motion-tokenizer`` does (its generator clips,
+keyword-balanced batches) and measures the clips ``evaluate-motion-generation`` holds out
+there. It also prints the training reconstruction loss, the codebook perplexity and the
+dead-code resets per step at every tenth of training (a collapse shows as a rising loss).
 """
 
 from __future__ import annotations
@@ -19,6 +26,7 @@ import argparse
 import json
 import os
 import time
+from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
@@ -27,6 +35,12 @@ import torch  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.formats.skeleton import forward_kinematics  # noqa: E402
+from e2h.motion.dataset import (  # noqa: E402
+    generator_clips,
+    library_clip,
+    load_training_set,
+    split_library,
+)
 from e2h.motion.generate import generation_keywords, reconstruct  # noqa: E402
 from e2h.motion.generate.features import (  # noqa: E402
     ROOT_H,
@@ -63,18 +77,40 @@ def held_out_library(config: dict) -> list[tuple[np.ndarray, str]]:
     return out
 
 
+def run_clips(results: Path, features: FeaturesSettings, seed: int
+              ) -> tuple[list, list[tuple[np.ndarray, str]]]:
+    """(the training clips, the held-out (joints, keyword) pairs) of a finished run."""
+    train = generator_clips(load_training_set(results / "motion/model/training_clips.npz"),
+                            features.generator_synthetic)
+    library = sorted((results / "motion/library").glob("*.npz"))
+    _, held = split_library(library, features.library_train_fraction, seed)
+    clips = [library_clip(p) for p in held]
+    return train, [(c.joints, c.keyword) for c in clips]
+
+
+def deciles(series: list[float], digits: int) -> list[float]:
+    """The series at 0, 10, …, 100 % of its length."""
+    last = len(series) - 1
+    return [round(series[min(last, i * len(series) // 10)], digits) for i in range(11)]
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("overrides", nargs="?", default="{}", help="config overrides (JSON)")
     parser.add_argument("--save", help="save the tokenizer (+ normaliser) here")
+    parser.add_argument("--results", type=Path,
+                        help="a finished run's results folder: its training set and held-out clips")
     args = parser.parse_args()
     torch.set_num_threads(1)
     config = load_config(overrides=deep_merge({"preset": "default"}, json.loads(args.overrides)))
     features = from_config(FeaturesSettings, config)
-    train = synthetic_training_clips(generation_keywords(config),
-                                     features.train_variations_per_keyword,
-                                     config["motion"]["synth"]["duration_s"], config["seed"])
-    held = held_out_library(config)
+    if args.results:
+        train, held = run_clips(args.results, features, int(config["seed"]))
+    else:
+        train = synthetic_training_clips(generation_keywords(config),
+                                         features.train_variations_per_keyword,
+                                         config["motion"]["synth"]["duration_s"], config["seed"])
+        held = held_out_library(config)
     feats = [joints_to_features(c.joints) for c in train]
     norm = Normalizer.fit(feats)
     normalised = [norm.normalize(f).astype(np.float32) for f in feats]
@@ -86,9 +122,13 @@ def main() -> None:
     start, start_cpu = time.perf_counter(), time.process_time()
     model, history = train_tokenizer(
         normalised, sizes, training, int(config["seed"]), None,
-        feature_weights(float(options.root_weight), float(options.rotation_weight)), norm)
+        feature_weights(float(options.root_weight), float(options.rotation_weight)), norm,
+        [c.keyword for c in train] if args.results else None)
     print(f"train {time.perf_counter() - start:.0f} s wall, {time.process_time() - start_cpu:.0f}"
           f" s CPU; final", {k: round(v[-1], 4) for k, v in history.items()})
+    print("at every tenth of training: reconstruction loss", deciles(history["recon"], 3),
+          "perplexity", deciles(history["perplexity"], 1), "dead-code resets per step",
+          deciles(history["dead_code_resets"], 2))
     if args.save:
         torch.save(tokenizer_state(model, training) | {"normalizer": norm.state()}, args.save)
     errors: dict[str, list[float]] = {k: [] for k in ("global", "root_rel", "true_root", "no_vq")}
