@@ -44,8 +44,12 @@ def synth_dataset(tmp_path_factory):
 
 @pytest.fixture()
 def mlflow_uri(tmp_path, monkeypatch) -> str:
+    """A fresh SQLite store in ``tmp_path``; the working directory moves there too, so that a
+    config without ``results_dir`` puts the experiment's artefacts there and not in the
+    repository's ``results/``."""
     uri = f"sqlite:///{tmp_path / 'mlflow.db'}"
     monkeypatch.setenv("MLFLOW_TRACKING_URI", uri)
+    monkeypatch.chdir(tmp_path)
     return uri
 
 
