@@ -182,7 +182,7 @@ from e2h.tracking import RunKey, log_run, mark_job_start
 mark_job_start(time.time() - 5.0)
 config = {CONFIG!r}
 log_run(config, RunKey("decode", subject="02", vocab="6"), artifacts=[{str(figure)!r}],
-        metrics={{"top1": 0.25, "bad": float("nan")}}, metric_history={{"loss": [2.0, 1.0]}})
+        metrics={{"top1": 0.25, "bad": float("nan")}}, metric_history={{"loss": [2.0, float("nan"), 1.0]}})
 log_run(config, RunKey("decode", subject="01", vocab="6"), params={{"n": 1}},
         artifacts=[{str(table)!r}, {str(figure)!r}])
 log_run(config, RunKey("decode", subject="01", vocab="6"), metrics={{"top1": 0.5}},
@@ -210,7 +210,7 @@ assert not any(m == "mlflow" or m.startswith("mlflow.") for m in sys.modules), "
     assert second.info.end_time - second.info.start_time >= 5000  # the job's span, not the flush's
     assert first.info.start_time > second.info.end_time  # the re-run's own span
     history = MlflowClient(tracking_uri=mlflow_uri).get_metric_history(second.info.run_id, "loss")
-    assert [m.value for m in history] == [2.0, 1.0]
+    assert [(m.step, m.value) for m in history] == [(0, 2.0), (2, 1.0)]  # steps as logged
 
     client = MlflowClient(tracking_uri=mlflow_uri)
     assert [a.path for a in client.list_artifacts(first.info.run_id)] == ["table.tsv"]

@@ -65,15 +65,15 @@ def _digest(path: Path) -> str:
 class RunRecord:
     """One finished rule's run, before (deferred) or as it is written to MLflow.
 
-    Times are seconds since the epoch; ``params`` are already strings; ``metrics`` and
-    ``metric_history`` hold finite floats only.
+    Times are seconds since the epoch; ``params`` are already strings; ``metrics`` hold finite
+    floats only, ``metric_history`` every step (its non-finite values are skipped when the run
+    is written). ``run_key`` is the run's name and its ``e2h.run_key`` tag.
     """
 
     uri: str
     experiment: str
     artifact_root: str
     config_hash: str
-    run_name: str
     run_key: str
     tags: dict[str, str]
     start: float

@@ -101,17 +101,18 @@ def log_run(
     """
     start, end = run_span()
     invocation = os.environ.get(INVOCATION_ENV) or None
+    hashed = config_hash(config)
     record = RunRecord(
         uri=tracking_uri(config), experiment=experiment_name(config),
-        artifact_root=artifact_root(config), config_hash=config_hash(config),
-        run_name=key.name, run_key=key.name,
-        tags={**key.tags(), "config_hash": config_hash(config), "git_commit": git_commit(),
+        artifact_root=artifact_root(config), config_hash=hashed, run_key=key.name,
+        tags={**key.tags(), "config_hash": hashed, "git_commit": git_commit(),
               **(extra_tags or {})},
         start=start, end=end, invocation=invocation,
         params={k: str(v)[:6000] for k, v in (params or {}).items()},
         metrics={k: float(v) for k, v in {**job_resources(), **(metrics or {})}.items()
                  if finite(v)},
-        metric_history={name: [float(v) for v in series if finite(v)]
+        # non-finite values stay (JSON keeps NaN), so the finite ones keep their step numbers
+        metric_history={name: [float(v) for v in series]
                         for name, series in (metric_history or {}).items()},
         artifacts=[ArtifactFile.of(path) for path in artifacts],
         preset=str(config.get("preset", "")))
@@ -132,7 +133,7 @@ def write_run(mlflow, record: RunRecord) -> str:
                                                      "artifact_root": record.artifact_root}})
     tags = dict(record.tags)
     if record.invocation:
-        tags[INVOCATION_TAG] = record.invocation
+        tags.setdefault(INVOCATION_TAG, record.invocation)
         tags.setdefault(PARENT_TAG, find_or_create_parent(
             mlflow, experiment, record.invocation, config_hash=record.config_hash,
             preset=record.preset))
@@ -147,12 +148,13 @@ def write_run(mlflow, record: RunRecord) -> str:
     former_parents -= {None, tags.get(PARENT_TAG)}
     drop_empty_parents(mlflow, experiment, former_parents)
     run = mlflow.create_run(experiment, start_time=int(record.start * 1000),
-                            run_name=record.run_name, tags=tags)
+                            run_name=record.run_key, tags=tags)
     run_id = run.info.run_id
     now = int(record.end * 1000)
     batch_metrics = [Metric(k, v, now, 0) for k, v in record.metrics.items()]
     for name, series in record.metric_history.items():
-        batch_metrics += [Metric(name, v, now, step) for step, v in enumerate(series)]
+        batch_metrics += [Metric(name, v, now, step) for step, v in enumerate(series)
+                          if finite(v)]
     batch_params = [Param(k, v) for k, v in record.params.items()]
     # MLflow caps a batch at 1000 metrics and 100 params.
     for first in range(0, len(batch_metrics), 1000):
@@ -164,7 +166,7 @@ def write_run(mlflow, record: RunRecord) -> str:
             mlflow.log_artifact(run_id, artifact.path)
         else:
             log.warning("run %s: artefact %s changed or vanished since its job logged it; "
-                        "not attached", record.run_name, artifact.path)
+                        "not attached", record.run_key, artifact.path)
     mlflow.set_terminated(run_id, end_time=now)
     _keep_one_run(mlflow, experiment, record.run_key)
     return run_id
