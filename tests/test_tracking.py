@@ -182,7 +182,8 @@ from e2h.tracking import RunKey, log_run, mark_job_start
 mark_job_start(time.time() - 5.0)
 config = {CONFIG!r}
 log_run(config, RunKey("decode", subject="02", vocab="6"), artifacts=[{str(figure)!r}],
-        metrics={{"top1": 0.25, "bad": float("nan")}}, metric_history={{"loss": [2.0, float("nan"), 1.0]}})
+        metrics={{"top1": 0.25, "bad": float("nan")}},
+        metric_history={{"loss": [2.0, float("nan"), 1.0]}})
 log_run(config, RunKey("decode", subject="01", vocab="6"), params={{"n": 1}},
         artifacts=[{str(table)!r}, {str(figure)!r}])
 log_run(config, RunKey("decode", subject="01", vocab="6"), metrics={{"top1": 0.5}},

@@ -33,22 +33,23 @@ log = logging.getLogger(__name__)
 @dataclass(frozen=True)
 class ArtifactFile:
     """A file attached to a run, with the digest of its content when the job logged it (not its
-    mtime: Snakemake touches every output after its job)."""
+    mtime: Snakemake touches every output after its job); no digest for a run written at once."""
 
     path: str
     size: int
-    blake2b: str
+    blake2b: str | None = None
 
     @classmethod
-    def of(cls, path: Path | str) -> ArtifactFile:
+    def of(cls, path: Path | str, digest: bool = True) -> ArtifactFile:
         resolved = Path(path).resolve()
-        return cls(str(resolved), resolved.stat().st_size, _digest(resolved))
+        return cls(str(resolved), resolved.stat().st_size,
+                   _digest(resolved) if digest else None)
 
     def unchanged(self) -> bool:
         """Whether the file is still there as it was logged (a later job may have rewritten it)."""
         try:
             return (os.path.getsize(self.path) == self.size
-                    and _digest(Path(self.path)) == self.blake2b)
+                    and (self.blake2b is None or _digest(Path(self.path)) == self.blake2b))
         except OSError:
             return False
 

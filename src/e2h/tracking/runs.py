@@ -27,7 +27,7 @@ from e2h.tracking.store import (
     RUN_KEY_TAG,
     artifact_root,
     backend_lock,
-    experiment_id,
+    ensure_experiment,
     experiment_name,
     finite,
     git_commit,
@@ -101,6 +101,7 @@ def log_run(
     """
     start, end = run_span()
     invocation = os.environ.get(INVOCATION_ENV) or None
+    deferred = bool(invocation) and tracking_settings(config).deferred
     hashed = config_hash(config)
     record = RunRecord(
         uri=tracking_uri(config), experiment=experiment_name(config),
@@ -114,10 +115,11 @@ def log_run(
         # non-finite values stay (JSON keeps NaN), so the finite ones keep their step numbers
         metric_history={name: [float(v) for v in series]
                         for name, series in (metric_history or {}).items()},
-        artifacts=[ArtifactFile.of(path) for path in artifacts],
+        # a digest only where the file is attached later, when it may have changed
+        artifacts=[ArtifactFile.of(path, digest=deferred) for path in artifacts],
         preset=str(config.get("preset", "")))
     mark_run_end(end)
-    if invocation and tracking_settings(config).deferred:
+    if deferred:
         write_record(journal_dir(record.uri, results_dir(config)), record)
         return None
     with backend_lock(record.uri):
@@ -129,8 +131,7 @@ def write_run(mlflow, record: RunRecord) -> str:
     former parents left childless deleted). The caller holds the backend lock."""
     from mlflow.entities import Metric, Param  # heavy: see store.mlflow_client
 
-    experiment = experiment_id(mlflow, {"tracking": {"experiment": record.experiment,
-                                                     "artifact_root": record.artifact_root}})
+    experiment = ensure_experiment(mlflow, record.experiment, record.artifact_root)
     tags = dict(record.tags)
     if record.invocation:
         tags.setdefault(INVOCATION_TAG, record.invocation)

@@ -109,11 +109,16 @@ def artifact_root(config: Mapping[str, Any] | None = None) -> str:
 
 
 def experiment_id(client, config: Mapping[str, Any] | None) -> str:
-    """The E2H experiment (created, or restored if deleted), marked as model development."""
-    name = experiment_name(config)
+    """The E2H experiment of ``config`` (see :func:`ensure_experiment`)."""
+    return ensure_experiment(client, experiment_name(config), artifact_root(config))
+
+
+def ensure_experiment(client, name: str, artifact_location: str) -> str:
+    """The experiment ``name`` (created at ``artifact_location``, or restored if deleted),
+    marked as model development."""
     experiment = client.get_experiment_by_name(name)
     if experiment is None:
-        return client.create_experiment(name, artifact_location=artifact_root(config),
+        return client.create_experiment(name, artifact_location=artifact_location,
                                         tags={EXPERIMENT_KIND_TAG: EXPERIMENT_KIND})
     if experiment.lifecycle_stage == "deleted":
         client.restore_experiment(experiment.experiment_id)
