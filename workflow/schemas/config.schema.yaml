@@ -1131,7 +1131,18 @@ properties:
         default: {}
         additionalProperties: false
         properties:
-          reject_weight: {description: "Likelihood factor per rejection of a keyword, in (0, 1] (1 = rejections ignored).", type: number, exclusiveMinimum: 0, maximum: 1, default: 0.1}
+          reject_weight:
+            description: >
+              P(the subject rejects | the robot acted on the intended keyword): the likelihood
+              factor per rejection of a keyword. measured = per keyword, from the controller's
+              measured executions (fell or judged as another motion, Beta(1, 1) prior;
+              src/e2h/closedloop/calibration.py); a number in (0, 1] = the same for every keyword
+              (1 = rejections ignored).
+            oneOf:
+              - {type: number, exclusiveMinimum: 0, maximum: 1}
+              - {type: string, enum: [measured]}
+            default: measured
+          calibrate: {description: "Scale the decoder's probabilities by one temperature fitted on its out-of-fold predictions (predictions.tsv) before the evidence adds up; false = raw probabilities.", type: boolean, default: true}
           memory: {description: "Attempts whose evidence accumulates (null: all of the episode's).", type: [integer, "null"], minimum: 1, default: null}
       report:
         type: object

@@ -20,11 +20,12 @@ from typing import Any
 
 import numpy as np
 
+from e2h.closedloop.calibration import decoder_temperature, robot_reject_likelihoods
 from e2h.closedloop.episode import AttemptTiming, EpisodeResult, run_episode
 from e2h.closedloop.executions import ExecutionTable
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
 from e2h.closedloop.settings import ClosedLoopSettings, ProtocolSettings
-from e2h.closedloop.strategies import Strategy, make_strategy
+from e2h.closedloop.strategies import FeedbackAwareStrategy, Strategy, make_strategy
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
 from e2h.io_utils import write_json
@@ -78,6 +79,18 @@ def run_decoder_episodes(pool: TrialPool, decoder: str, subject: str, vocab: str
     return episodes
 
 
+def strategy_description(strategy: Strategy, keywords: Sequence[str]) -> dict[str, Any]:
+    """What the strategy knew, for the result JSON: its name, and for feedback-aware the
+    temperature and the per-keyword rejection likelihoods."""
+    if not isinstance(strategy, FeedbackAwareStrategy):
+        return {"name": strategy.name}
+    weights = np.broadcast_to(np.asarray(strategy.reject_weight, float), (len(keywords),))
+    return {"name": strategy.name, "temperature": float(strategy.temperature),
+            "memory": strategy.memory,
+            "reject_weight": {k: round(float(w), 4) for k, w in zip(keywords, weights,
+                                                                    strict=True)}}
+
+
 def read_latency(path: Path) -> dict[str, float]:
     """Generation seconds per motion keyword (``e2h closedloop execute --latency``)."""
     try:
@@ -106,7 +119,6 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
 
     Returns: the metrics ``{decoder}.{controller}.{summary key}``.
     """
-    strategy = make_strategy(strategy_name, settings.feedback_aware)
     latency = read_latency(latency_path)
     tables = {c: ExecutionTable.read(executions_path, latency, c) for c in settings.controllers}
     budgets = budget_grid(float(settings.budget_s))
@@ -121,13 +133,18 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                 else TrialPool.from_predictions(folder / "predictions.tsv"))
         timing = attempt_timing(settings.protocol, synthetic_protocol,
                                 decode_seconds(decoder, folder))
+        temperature = decoder_temperature(folder / "predictions.tsv")
         for step, (controller, executions) in product(steps, tables.items()):
+            reject = robot_reject_likelihoods(executions, pool.keywords, motion_of)
+            strategy = make_strategy(strategy_name, settings.feedback_aware,
+                                     measured_reject=reject, temperature=temperature)
             episodes = run_decoder_episodes(pool, decoder, subject, vocab, strategy, executions,
                                             timing, settings, motion_of, seed, step)
             summary = summarize(episodes)
             payload["runs"].append({
                 "decoder": decoder, "controller": controller, "adaptation_db": float(step),
                 "trials": "recorded" if fresh_trials is None else "fresh",
+                "strategy": strategy_description(strategy, pool.keywords),
                 "summary": summary,
                 "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
                 "success_curve": success_curve(episodes, budgets).tolist(),

@@ -33,12 +33,18 @@ class ReturnStanceSettings:
     min_s: float = 0.5
 
 
+MEASURED = "measured"
+
+
 @dataclass(frozen=True, kw_only=True)
 class FeedbackAwareSettings:
-    """``closedloop.feedback_aware``: likelihood factor per rejection, in (0, 1]; attempts whose
-    evidence accumulates (None: all of the episode's)."""
+    """``closedloop.feedback_aware``: the likelihood factor per rejection, in (0, 1], or
+    ``measured`` (per keyword, from the robot's measured executions); whether the decoder's
+    probabilities are calibrated by a temperature fitted on its out-of-fold predictions;
+    attempts whose evidence accumulates (None: all of the episode's)."""
 
-    reject_weight: float = 0.1
+    reject_weight: float | str = MEASURED
+    calibrate: bool = True
     memory: int | None = None
 
 

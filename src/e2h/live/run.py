@@ -21,11 +21,14 @@ from typing import Any
 
 import numpy as np
 
-from e2h.closedloop.settings import ClosedLoopSettings
-from e2h.closedloop.strategies import make_strategy
+from e2h.closedloop.calibration import decoder_temperature, robot_reject_likelihoods
+from e2h.closedloop.executions import ExecutionTable
+from e2h.closedloop.settings import MEASURED, ClosedLoopSettings
+from e2h.closedloop.strategies import Strategy, make_strategy
 from e2h.decode.feature_set import as_feature_set
 from e2h.eeg.io import find_recording, read_recording
 from e2h.eeg.settings import EEGSettings
+from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path
 from e2h.live.events import events_table, latency_table, write_session
 from e2h.live.loop import EpisodeLog, LiveLoop
@@ -109,7 +112,7 @@ def live_episodes(config: Mapping[str, Any], subject: str, out_dir: Path,
         try:
             with open_session(config, subject, out_dir / strategy_name) as (loop, page):
                 print(f"E2H live page: {page.url}", flush=True)
-                strategy = make_strategy(strategy_name, closed.feedback_aware)
+                strategy = live_strategy(strategy_name, closed, loop, config, subject)
                 episode = loop.run_episode(strategy, closed.budget_s)
                 episodes.append(episode)
                 agreement += offline_agreement(loop, config, subject, episode)
@@ -130,6 +133,35 @@ def live_episodes(config: Mapping[str, Any], subject: str, out_dir: Path,
     metrics |= {f"agreement_{k}": float(v) for k, v in summary.items()}
     log.info("live session: %s; outputs %s", metrics, sorted(map(str, paths.values())))
     return metrics
+
+
+def live_strategy(name: str, closed: ClosedLoopSettings, loop: LiveLoop,
+                  config: Mapping[str, Any], subject: str) -> Strategy:
+    """The strategy ``name`` as the offline loop builds it: for feedback-aware, the live
+    decoder's temperature from its out-of-fold predictions and the policy's measured rejection
+    likelihoods from the workflow's executions (:mod:`e2h.closedloop.calibration`)."""
+    if name != "feedback_aware":
+        return make_strategy(name, closed.feedback_aware)
+    paths = WorkflowPaths.from_config(config)
+    options = closed.feedback_aware
+    temperature, reject = 1.0, None
+    if options.calibrate:
+        predictions = paths.decoder_dir(subject, loop.settings.vocab,
+                                        loop.settings.decoder) / "predictions.tsv"
+        if not predictions.is_file():
+            raise E2HInputError(predictions, "closedloop.feedback_aware.calibrate",
+                                "the decoder's out-of-fold predictions are missing: run the "
+                                "workflow first, or set calibrate: false")
+        temperature = decoder_temperature(predictions)
+    if options.reject_weight == MEASURED:
+        table = paths.executions_table
+        if not table.is_file():
+            raise E2HInputError(table, "closedloop.feedback_aware.reject_weight",
+                                "'measured' needs the robot's measured executions (rule "
+                                "execute_motions): run the workflow first, or set a number")
+        reject = robot_reject_likelihoods(ExecutionTable.read(table, {}, "policy"),
+                                          loop.keywords, loop.motion_of)
+    return make_strategy(name, options, measured_reject=reject, temperature=temperature)
 
 
 def offline_agreement(loop: LiveLoop, config: Mapping[str, Any], subject: str,
