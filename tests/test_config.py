@@ -58,8 +58,13 @@ def test_command_line_strings_are_coerced_by_schema():
     schema = yaml.safe_load(SCHEMA_PATH.read_text())
     raw = {"synth": {"eeg": {"n_channels": "32", "save_clean": "false",
                              "protocol": {"iti_s": ["0.5", "2"]}}},
-           "eeg": {"subjects": ["01"], "bids_root": "null"}}
+           "eeg": {"subjects": ["01"], "bids_root": "null"},
+           "closedloop": {"feedback_aware": {"reject_weight": "0.1"}}}
     out = coerce_to_schema(raw, schema)
+    # a oneOf of a number and an enum of strings: the enum's word stays, a number is read
+    assert out["closedloop"]["feedback_aware"]["reject_weight"] == 0.1
+    measured = {"closedloop": {"feedback_aware": {"reject_weight": "measured"}}}
+    assert coerce_to_schema(measured, schema) == measured
     assert out["synth"]["eeg"]["n_channels"] == 32
     assert out["synth"]["eeg"]["save_clean"] is False
     assert out["synth"]["eeg"]["protocol"]["iti_s"] == [0.5, 2]

@@ -101,6 +101,12 @@ def schema_default(path: str, schema_path: Path = SCHEMA_PATH) -> Any:
     return copy.deepcopy(node["default"])
 
 
+def schema_types(schema: Mapping[str, Any]) -> list[str]:
+    """The JSON types a (sub)schema names in ``type`` (a string or a list)."""
+    types = schema.get("type", [])
+    return [types] if isinstance(types, str) else list(types)
+
+
 def coerce_to_schema(value: Any, schema: Mapping[str, Any]) -> Any:
     """Turn strings into the schema's type where the schema does not allow a string.
 
@@ -109,8 +115,14 @@ def coerce_to_schema(value: Any, schema: Mapping[str, Any]) -> Any:
     as YAML ("32" → 32, "true" → True, "null" → None) guided by the schema, and leaves strings
     where strings are allowed (subject labels like "01" stay strings).
     """
-    types = schema.get("type", [])
-    types = [types] if isinstance(types, str) else list(types)
+    types = schema_types(schema)
+    branches = [*schema.get("oneOf", []), *schema.get("anyOf", [])]
+    if isinstance(value, str) and branches:
+        # a string is kept where a branch takes it ({enum: [measured]}), else read as YAML
+        if any("string" in schema_types(b) and value in b.get("enum", [value])
+               for b in branches):
+            return value
+        types = sorted({t for b in branches for t in schema_types(b)} - {"string"})
     if isinstance(value, str):
         if value == "null" and "null" in types:
             return None

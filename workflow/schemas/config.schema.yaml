@@ -1104,7 +1104,7 @@ properties:
         additionalProperties: false
         properties:
           enabled: {description: "Draw fresh trials for synthetic subjects.", type: boolean, default: true}
-          trials_per_keyword: {description: "Fresh trials per keyword and adaptation level (drawn without replacement within an episode, reshuffled when used up).", type: integer, minimum: 1, default: 5}
+          trials_per_keyword: {description: "Fresh trials per keyword and adaptation level, drawn without replacement within an episode and reshuffled when used up: at least the attempts an episode can make (180 s / ~12 s per attempt = 15), so every attempt sees a new trial (summary column repeated_trial_share).", type: integer, minimum: 1, default: 15}
           session: {description: "The session whose subject model draws them.", type: integer, minimum: 1, default: 1}
       adaptation:
         description: >

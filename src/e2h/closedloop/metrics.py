@@ -29,7 +29,9 @@ def summarize(episodes: Sequence[EpisodeResult]) -> dict[str, float]:
     accumulated evidence); ``first_attempt_top1`` is the share of first attempts (the decoder
     alone, whatever the strategy). ``fail_<cause>`` counts failed attempts per cause, as shares
     of all attempts; ``exec_success_given_decoded`` is how often the robot's execution of a
-    correctly decoded keyword was accepted.
+    correctly decoded keyword was accepted. ``repeated_trial_share`` is the share of attempts
+    whose EEG trial an earlier attempt of the same episode had already used (the pool ran out:
+    those attempts are not independent of the earlier ones).
     """
     attempts = [a for e in episodes for a in e.attempts]
     n_attempts = len(attempts)
@@ -57,6 +59,8 @@ def summarize(episodes: Sequence[EpisodeResult]) -> dict[str, float]:
     for cause in OUTCOMES[1:]:
         out[f"fail_{cause}"] = (float(np.mean([a.outcome == cause for a in attempts]))
                                 if attempts else np.nan)
+    repeated = sum(len(e.attempts) - len({a.trial_id for a in e.attempts}) for e in episodes)
+    out["repeated_trial_share"] = repeated / n_attempts if n_attempts else np.nan
     decoded = [a for a in attempts if a.decoded_correct]
     out["exec_success_given_decoded"] = (float(np.mean([a.outcome == "success"
                                                         for a in decoded]))

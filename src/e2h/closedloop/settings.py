@@ -63,7 +63,7 @@ class FreshTrialsSettings:
     whose subject model draws them."""
 
     enabled: bool = True
-    trials_per_keyword: int = 5
+    trials_per_keyword: int = 15
     session: int = 1
 
 
