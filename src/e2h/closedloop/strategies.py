@@ -9,7 +9,7 @@ which keywords were rejected.
 * :class:`FeedbackAwareStrategy` — what the pipeline adds: the attempts of one intent are
   independent trials of the *same* keyword, so their evidence adds up (sum of log-probabilities
   at a calibrated ``temperature``, i.e. the product of the likelihoods under a uniform prior),
-  and a rejected keyword's likelihood is multiplied by its ``reject_weights`` entry per rejection:
+  and a rejected keyword's likelihood is multiplied by its ``reject_weight`` entry per rejection:
   P(rejected | the robot acted on the intended keyword), not 0, because a rejection can be the
   robot's fault (it fell, or the motion looked wrong) and not the decoder's. It acts on the
   keyword with the highest posterior × P(accepted | acted on the intent), so it does not insist
