@@ -135,11 +135,26 @@ def live_episodes(config: Mapping[str, Any], subject: str, out_dir: Path,
     return metrics
 
 
+def live_executions(table: Path, controller: str) -> ExecutionTable:
+    """The measured executions of the live loop's ``controller`` (``policy`` or ``kinematic``):
+    the policy's rows exclude the trajectory optimiser's (``execute_motions`` under
+    ``control.controller: optimiser`` writes those as the physical rows)."""
+    executions = ExecutionTable.read(table, {}, controller)
+    if controller != "policy":
+        return executions
+    rows = executions.rows[executions.rows["policy"].astype(str) != "optimiser"]
+    if not len(rows):
+        raise E2HInputError(table, "live.controller", "no executions by a control policy (the "
+                            "table holds the optimiser's): run execute_motions with "
+                            "control.controller: policy")
+    return ExecutionTable(rows, {}, controller)
+
+
 def live_strategy(name: str, closed: ClosedLoopSettings, loop: LiveLoop,
                   config: Mapping[str, Any], subject: str) -> Strategy:
     """The strategy ``name`` as the offline loop builds it: for feedback-aware, the live
-    decoder's temperature from its out-of-fold predictions and the policy's measured rejection
-    likelihoods from the workflow's executions (:mod:`e2h.closedloop.calibration`)."""
+    decoder's temperature from its out-of-fold predictions and the live controller's measured
+    rejection likelihoods from the workflow's executions (:mod:`e2h.closedloop.calibration`)."""
     if name != "feedback_aware":
         return make_strategy(name, closed.feedback_aware)
     paths = WorkflowPaths.from_config(config)
@@ -159,7 +174,7 @@ def live_strategy(name: str, closed: ClosedLoopSettings, loop: LiveLoop,
             raise E2HInputError(table, "closedloop.feedback_aware.reject_weight",
                                 "'measured' needs the robot's measured executions (rule "
                                 "execute_motions): run the workflow first, or set a number")
-        reject = robot_reject_likelihoods(ExecutionTable.read(table, {}, "policy"),
+        reject = robot_reject_likelihoods(live_executions(table, loop.settings.controller),
                                           loop.keywords, loop.motion_of)
     return make_strategy(name, options, measured_reject=reject, temperature=temperature)
 
