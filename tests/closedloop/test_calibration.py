@@ -11,6 +11,7 @@ from e2h.closedloop.calibration import (
     decoder_temperature,
     fit_temperature,
     mean_nll,
+    robot_ceiling,
     robot_reject_likelihoods,
     tempered,
 )
@@ -77,6 +78,9 @@ def test_reject_likelihoods_count_falls_and_wrong_motions_under_a_uniform_prior(
     assert reject[0] == pytest.approx(1 / 4)     # 0 of 2 failed
     assert reject[1] == pytest.approx(3 / 4)     # a fall and a wrong motion
     assert reject[2] > 0.999                     # no clip: acting on it never works
+    # running can be shown, jumping (a fall, a wrong motion) and walking (no clip) cannot
+    assert robot_ceiling(table, WORDS, MOTION_OF) == pytest.approx(1 / 3)
+    assert robot_ceiling(table, ["running"], MOTION_OF) == 1.0
 
 
 def test_make_strategy_takes_measured_weights_and_the_temperature():

@@ -12,6 +12,8 @@
   motion), with a uniform Beta(1, 1) prior, so two clean executions give 0.25 and never 0. A
   rejection of a keyword whose clips the robot executes well is strong evidence that the decoder
   was wrong; a rejection of one the robot often botches is weak evidence.
+* :func:`robot_ceiling` — the share of intents the robot can show at all (one accepted
+  execution or more): the loop's success cannot exceed it, whatever the decoder and strategy.
 """
 
 from __future__ import annotations
@@ -70,14 +72,18 @@ def robot_reject_likelihoods(executions: ExecutionTable, keywords: Sequence[str]
     (0, 1): the share of the keyword's measured executions that fell or were judged as another
     motion, under a Beta(1, 1) prior ((failures + 1) / (executions + 2)); a keyword without a
     generated clip always fails (1 - EPS: acting on it is never worth it)."""
-    rows = executions.rows
     likelihoods = []
     for word in keywords:
-        motion = motion_of[word]
-        mine = rows[rows["keyword"] == motion]
-        if not len(mine):
-            likelihoods.append(1.0 - EPS)
-            continue
-        failures = int((mine["fell"].astype(bool) | (mine["judged"].astype(str) != motion)).sum())
-        likelihoods.append((failures + 1.0) / (len(mine) + 2.0))
+        accepted, total = executions.accepted_count(motion_of[word])
+        likelihoods.append((total - accepted + 1.0) / (total + 2.0) if total else 1.0 - EPS)
     return np.asarray(likelihoods, dtype=float)
+
+
+def robot_ceiling(executions: ExecutionTable, intents: Sequence[str],
+                  motion_of: Mapping[str, str]) -> float:
+    """Share of ``intents`` whose motion has at least one accepted measured execution: the
+    most any decoder and strategy can reach with this robot (up to clips of another keyword
+    that the judge takes for the intent)."""
+    if not len(intents):
+        return float("nan")
+    return float(np.mean([executions.accepted_count(motion_of[i])[0] > 0 for i in intents]))

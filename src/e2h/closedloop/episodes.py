@@ -20,7 +20,11 @@ from typing import Any
 
 import numpy as np
 
-from e2h.closedloop.calibration import decoder_temperature, robot_reject_likelihoods
+from e2h.closedloop.calibration import (
+    decoder_temperature,
+    robot_ceiling,
+    robot_reject_likelihoods,
+)
 from e2h.closedloop.episode import AttemptTiming, EpisodeResult, run_episode
 from e2h.closedloop.executions import ExecutionTable
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
@@ -140,7 +144,8 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                                      measured_reject=reject, temperature=temperature)
             episodes = run_decoder_episodes(pool, decoder, subject, vocab, strategy, executions,
                                             timing, settings, motion_of, seed, step)
-            summary = summarize(episodes)
+            summary = summarize(episodes) | {
+                "robot_ceiling": robot_ceiling(executions, pool.intents(), motion_of)}
             payload["runs"].append({
                 "decoder": decoder, "controller": controller, "adaptation_db": float(step),
                 "trials": "recorded" if fresh_trials is None else "fresh",

@@ -110,6 +110,12 @@ class ExecutionTable:
     def keywords(self) -> list[str]:
         return sorted(self._by_keyword)
 
+    def accepted_count(self, keyword: str) -> tuple[int, int]:
+        """(executions of ``keyword`` the subject would accept: no fall and judged as it,
+        all executions of it)."""
+        options = self._by_keyword.get(keyword, [])
+        return sum(not e.fell and e.judged == keyword for e in options), len(options)
+
     def sample(self, keyword: str, rng: np.random.Generator) -> Execution | None:
         """A measured execution of ``keyword``, or None when no clip of it was generated."""
         options = self._by_keyword.get(keyword)

@@ -26,7 +26,7 @@ SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "contro
                    "mean_return_s", "mean_rest_s", "fail_decoding",
                    "fail_fell", "fail_wrong_motion", "fail_no_motion",
                    "exec_success_given_decoded", "wrong_decode_share_of_successes",
-                   "repeated_trial_share")
+                   "repeated_trial_share", "robot_ceiling")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
 CONDITION = ("vocab", "strategy", "decoder", "controller", "adaptation_db")
 
