@@ -138,14 +138,18 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
         timing = attempt_timing(settings.protocol, synthetic_protocol,
                                 decode_seconds(decoder, folder))
         temperature = decoder_temperature(folder / "predictions.tsv")
+        # what the strategy knows depends on the decoder and the robot, not the adaptation step
+        strategies = {c: make_strategy(strategy_name, settings.feedback_aware,
+                                       measured_reject=robot_reject_likelihoods(
+                                           t, pool.keywords, motion_of),
+                                       temperature=temperature)
+                      for c, t in tables.items()}
+        ceilings = {c: robot_ceiling(t, pool.intents(), motion_of) for c, t in tables.items()}
         for step, (controller, executions) in product(steps, tables.items()):
-            reject = robot_reject_likelihoods(executions, pool.keywords, motion_of)
-            strategy = make_strategy(strategy_name, settings.feedback_aware,
-                                     measured_reject=reject, temperature=temperature)
+            strategy = strategies[controller]
             episodes = run_decoder_episodes(pool, decoder, subject, vocab, strategy, executions,
                                             timing, settings, motion_of, seed, step)
-            summary = summarize(episodes) | {
-                "robot_ceiling": robot_ceiling(executions, pool.intents(), motion_of)}
+            summary = summarize(episodes) | {"robot_ceiling": ceilings[controller]}
             payload["runs"].append({
                 "decoder": decoder, "controller": controller, "adaptation_db": float(step),
                 "trials": "recorded" if fresh_trials is None else "fresh",
