@@ -204,7 +204,10 @@ def test_attempt_timing_falls_back_to_the_synthetic_protocol():
     synthetic = SynthProtocolSettings(fixation_s=1.5, cue_s=0.5, speech_s=2.0, baseline_s=10.0)
     timing = attempt_timing(ProtocolSettings(cue_s=0.25), synthetic, 0.01)
     assert (timing.fixation_s, timing.cue_s, timing.thinking_s) == (1.5, 0.25, 2.0)
-    assert timing.protocol_s == pytest.approx(3.75) and timing.decode_s == 0.01
+    # the configured decoding time, not the measured one, unless asked for
+    assert timing.protocol_s == pytest.approx(3.75) and timing.decode_s == 0.05
+    measured = attempt_timing(ProtocolSettings(decode_s="measured"), synthetic, 0.01)
+    assert measured.decode_s == 0.01
 
 
 def _loop_inputs(tmp_path):
@@ -240,7 +243,8 @@ def test_closed_loop_episodes_write_every_decoder_and_controller(tmp_path):
         ("conformer", "policy"), ("conformer", "kinematic")]
     policy, kinematic = result["runs"]
     assert len(policy["episodes"]) == 9 and policy["timing"]["protocol_s"] == 3.5
-    assert policy["timing"]["decode_s"] == 0.02
+    assert policy["timing"]["decode_s"] == 0.05  # the configured time
+    assert policy["measured_latency"]["decode_s"] == 0.02
     assert metrics["conformer.policy.success_rate"] == policy["summary"]["success_rate"]
     # jumping always falls with the policy, never kinematically
     assert policy["summary"]["fail_fell"] > 0 and kinematic["summary"]["fail_fell"] == 0
@@ -252,6 +256,35 @@ def test_closed_loop_episodes_write_every_decoder_and_controller(tmp_path):
     aware = json.loads((tmp_path / "aware.json").read_text())["runs"][0]["episodes"]
     assert [e["attempts"][0]["trial_id"] for e in aware] == [
         e["attempts"][0]["trial_id"] for e in policy["episodes"]]
+
+
+def test_configured_latency_gives_the_same_table_whatever_the_machine_measured(tmp_path):
+    """Same config → same table: the decoding and generation seconds an attempt spends are the
+    configured ones, so runs whose measured latencies differ (another load, another machine)
+    give identical summaries; with ``measured`` they follow the measurement."""
+    folder, table, latency = _loop_inputs(tmp_path)
+    synthetic = SynthProtocolSettings(fixation_s=1.5, cue_s=0.5, speech_s=1.5)
+
+    def summary(settings, measured_s, name):
+        json_path = latency.with_name(f"{name}_latency.json")
+        json_path.write_text(json.dumps({"generation_s": {w: measured_s for w in WORDS}}))
+        out = tmp_path / f"{name}.json"
+        closed_loop_episodes(settings, "01", "6", "naive", [folder], table, json_path,
+                             lambda decoder, path: measured_s, synthetic, MOTION_OF, 7, out)
+        runs = json.loads(out.read_text())["runs"]
+        return [(r["summary"], r["timing"]) for r in runs], runs[0]["measured_latency"]
+
+    configured = ClosedLoopSettings(episodes_per_intent=3, budget_s=30.0)
+    fast, fast_measured = summary(configured, 0.01, "fast")
+    slow, slow_measured = summary(configured, 4.0, "slow")
+    assert fast == slow and fast_measured["decode_s"] == 0.01 and slow_measured["decode_s"] == 4.0
+    measured = ClosedLoopSettings(episodes_per_intent=3, budget_s=30.0,
+                                  protocol=ProtocolSettings(decode_s="measured",
+                                                            generation_s="measured"))
+    slow_runs, _ = summary(measured, 4.0, "slow_measured")
+    assert slow_runs[0][1]["decode_s"] == 4.0
+    assert slow_runs[0][0]["mean_generation_s"] == pytest.approx(4.0)
+    assert slow_runs[0][0]["mean_attempt_s"] > fast[0][0]["mean_attempt_s"] + 7.0
 
 
 def test_closed_loop_summary_writes_the_table_markdown_and_curve(tmp_path):

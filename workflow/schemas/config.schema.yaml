@@ -1078,10 +1078,11 @@ properties:
       protocol:
         description: >
           The attempt's fixed timing, s. An attempt is fixation + cue + thinking (the EEG
-          protocol), the measured decoding, generation and execution, the subject's decision, then
-          (when it failed) the robot's return to its start stance (executed and timed in the
-          simulator, or fall_reset_s after a fall) and a rest before the next one. decide_s, rest_s
-          and fall_reset_s are assumptions (the paper gives none), stated in the README.
+          protocol), decoding and generation (decode_s, generation_s), the execution (its simulated
+          duration), the subject's decision, then (when it failed) the robot's return to its start stance (executed and timed in the
+          simulator, or fall_reset_s after a fall) and a rest before the next one. decide_s, rest_s,
+          fall_reset_s, decode_s and generation_s are assumptions (the paper gives none), stated
+          in the README.
         type: object
         default: {}
         additionalProperties: false
@@ -1092,6 +1093,30 @@ properties:
           decide_s: {description: "The subject's accept/retry answer after the motion ends (they watched it during the execution).", type: number, minimum: 0, default: 2.0}
           rest_s: {description: "Rest after a failed attempt, before the next fixation.", type: number, minimum: 0, default: 2.0}
           fall_reset_s: {description: "Putting a fallen robot back on its feet at the stance (replaces the return to the stance after a fall).", type: number, minimum: 0, default: 20.0}
+          decode_s:
+            description: >
+              Decoding one trial, s. A number = the same in every run (the default, 0.05, bounds
+              the paper-size Conformer's 26-29 ms per trial incl. decimation and the wavelet
+              transform, p95 33 ms, one thread of a 2-core CPU: bench/decoder_latency.py);
+              measured = the closed-loop decoder's median wall time on this machine, without the
+              wavelet transform (then two runs of one config can give different tables: an
+              attempt near the budget's end counts or not). The measured time is in the result
+              JSON (runs[].measured_latency) and MLflow either way.
+            oneOf:
+              - {type: number, minimum: 0}
+              - {type: string, enum: [measured]}
+            default: 0.05
+          generation_s:
+            description: >
+              Generating one clip, s. A number = the same for every keyword and run (the default,
+              0.35, bounds the 227-332 ms of LM + decoder + retargeting for a 4 s clip, one
+              thread: bench/generation_latency.py, docs/motion.md); measured = per keyword, LM +
+              decoder timed on this machine by execute_motions (generation_latency.json), with
+              the same caveat as decode_s.
+            oneOf:
+              - {type: number, minimum: 0}
+              - {type: string, enum: [measured]}
+            default: 0.35
       fresh:
         description: >
           Fresh trials (synthetic subjects; src/e2h/closedloop/fresh.py, rule fresh_trials): every

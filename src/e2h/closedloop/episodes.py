@@ -5,7 +5,9 @@ for every decoder and controller, ``episodes_per_intent`` episodes of every inte
 Each episode has its own seed, the same for every strategy (common random numbers: strategies
 meet the same trials and executions as long as they make the same choices). An attempt's fixed
 time is ``closedloop.protocol``, falling back to the synthetic protocol's fixation, cue and
-silent-speech window, plus the decoder's measured time per trial.
+silent-speech window; decoding and generation take the configured seconds (the same in every
+run, so one config gives one table) or, with ``measured``, this machine's wall time. The
+measured times are in the result JSON either way.
 """
 
 from __future__ import annotations
@@ -28,7 +30,7 @@ from e2h.closedloop.calibration import (
 from e2h.closedloop.episode import AttemptTiming, EpisodeResult, run_episode
 from e2h.closedloop.executions import ExecutionTable
 from e2h.closedloop.metrics import budget_grid, success_curve, summarize
-from e2h.closedloop.settings import ClosedLoopSettings, ProtocolSettings
+from e2h.closedloop.settings import MEASURED, ClosedLoopSettings, ProtocolSettings
 from e2h.closedloop.strategies import FeedbackAwareStrategy, Strategy, make_strategy
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
@@ -42,10 +44,12 @@ DecodeSeconds = Callable[[str, Path], float]
 
 
 def attempt_timing(protocol: ProtocolSettings, synthetic: SynthProtocolSettings,
-                   decode_s: float) -> AttemptTiming:
+                   measured_decode_s: float) -> AttemptTiming:
     """The attempt's fixed parts: ``closedloop.protocol`` keys, falling back to the synthetic
     protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s; the
+    decoding (``protocol.decode_s``, or ``measured_decode_s`` when it is ``measured``), the
     subject's decision and rest and the reset after a fall."""
+    decode_s = (measured_decode_s if protocol.decode_s == MEASURED else protocol.decode_s)
     fallback = {"fixation_s": synthetic.fixation_s, "cue_s": synthetic.cue_s,
                 "thinking_s": synthetic.speech_s}
     values = {k: float(getattr(protocol, k) if getattr(protocol, k) is not None else v)
@@ -96,11 +100,20 @@ def strategy_description(strategy: Strategy, keywords: Sequence[str]) -> dict[st
 
 
 def read_latency(path: Path) -> dict[str, float]:
-    """Generation seconds per motion keyword (``e2h closedloop execute --latency``)."""
+    """Generation seconds per motion keyword, measured (``e2h closedloop execute --latency``)."""
     try:
         return json.loads(path.read_text())["generation_s"]
     except (OSError, json.JSONDecodeError, KeyError) as err:
         raise E2HInputError(path, "generation_s", f"unreadable ({err})") from None
+
+
+def generation_seconds(protocol: ProtocolSettings, measured: Mapping[str, float]
+                       ) -> dict[str, float]:
+    """Seconds an attempt spends generating each keyword's clip: ``protocol.generation_s``
+    for every keyword of ``measured``, or ``measured`` itself when it is ``measured``."""
+    if protocol.generation_s == MEASURED:
+        return dict(measured)
+    return {keyword: float(protocol.generation_s) for keyword in measured}
 
 
 def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
@@ -117,13 +130,15 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
         decoder_dirs: decoder folders (``predictions.tsv``), named by the decoder.
         fresh_trials: the subject's fresh trials of this vocabulary (``e2h closedloop fresh``);
             None: the decoders' held-out trials, and no adaptation (step 0 only).
-        decode_seconds: the decoder's time per trial (the decode stage measures it).
+        decode_seconds: the decoder's measured time per trial (used with
+            ``protocol.decode_s: measured``, recorded in the JSON either way).
         synthetic_protocol: ``synth.eeg.protocol`` (``fixation_s``, ``cue_s``, ``speech_s``).
         motion_of: vocabulary word → motion keyword; ``seed``: the config's root seed.
 
     Returns: the metrics ``{decoder}.{controller}.{summary key}``.
     """
-    latency = read_latency(latency_path)
+    measured_generation = read_latency(latency_path)
+    latency = generation_seconds(settings.protocol, measured_generation)
     tables = {c: ExecutionTable.read(executions_path, latency, c) for c in settings.controllers}
     budgets = budget_grid(float(settings.budget_s))
     payload: dict[str, Any] = {"subject": subject, "vocab": vocab, "strategy": strategy_name,
@@ -135,8 +150,11 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
         decoder = folder.name
         pool = (TrialPool.from_predictions(fresh_trials, decoder) if fresh_trials is not None
                 else TrialPool.from_predictions(folder / "predictions.tsv"))
-        timing = attempt_timing(settings.protocol, synthetic_protocol,
-                                decode_seconds(decoder, folder))
+        measured_decode_s = float(decode_seconds(decoder, folder))
+        timing = attempt_timing(settings.protocol, synthetic_protocol, measured_decode_s)
+        measured = {"decode_s": measured_decode_s, "generation_s": measured_generation,
+                    "used": {"decode_s": settings.protocol.decode_s,
+                             "generation_s": settings.protocol.generation_s}}
         temperature = decoder_temperature(folder / "predictions.tsv")
         # what the strategy knows depends on the decoder and the robot, not the adaptation step
         strategies = {c: make_strategy(strategy_name, settings.feedback_aware,
@@ -156,10 +174,12 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                 "strategy": strategy_description(strategy, pool.keywords),
                 "summary": summary,
                 "timing": timing.__dict__ | {"protocol_s": timing.protocol_s},
+                "measured_latency": measured,
                 "success_curve": success_curve(episodes, budgets).tolist(),
                 "episodes": [e.to_dict() for e in episodes]})
             prefix = f"{decoder}.{controller}" + (f".adapt{step:g}" if step else "")
             metrics |= {f"{prefix}.{k}": v for k, v in summary.items()}
+            metrics[f"{decoder}.measured_decode_s"] = measured_decode_s
             log.info("sub-%s vocab-%s %s %s %s adaptation %g dB: success %.3f, attempts %.2f, "
                      "attempt top-1 %.3f", subject, vocab, strategy_name, decoder, controller,
                      step, summary["success_rate"], summary["mean_attempts"],

@@ -13,7 +13,9 @@ class ProtocolSettings:
     """``closedloop.protocol``: the attempt's fixed timing, s. ``fixation_s``, ``cue_s``,
     ``thinking_s``: None → the synthetic protocol's; ``decide_s``: the subject's answer after the
     motion ends; ``rest_s``: before the next attempt; ``fall_reset_s``: putting a fallen robot
-    back on its feet (instead of its return to the stance)."""
+    back on its feet (instead of its return to the stance). ``decode_s`` (one trial) and
+    ``generation_s`` (one clip): a number, the same in every run, or ``"measured"``, this
+    machine's wall time (then the tables of two runs of one config can differ)."""
 
     fixation_s: float | None = None
     cue_s: float | None = None
@@ -21,6 +23,8 @@ class ProtocolSettings:
     decide_s: float = 2.0
     rest_s: float = 2.0
     fall_reset_s: float = 20.0
+    decode_s: float | str = 0.05
+    generation_s: float | str = 0.35
 
 
 @dataclass(frozen=True, kw_only=True)
