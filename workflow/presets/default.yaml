@@ -28,12 +28,13 @@ motion:
   # mixed motion-capture + synthetic library at resources/motion/release_budget.yaml) is
   # installed and re-evaluated (motion.model: release). With motion.model: train, this budget: 8 training clips per keyword (192), a
   # 64-wide VQ-VAE with 128 codes, a 3-layer d=128 LM, a 64-wide judge on 3 augmented copies
-  # of each clip, 2 generated clips per keyword (a few minutes on 2 cores in all).
+  # of each clip, 8 generated clips per keyword (a few minutes on 2 cores in all; the closed
+  # loop samples each attempt's motion from them).
   features: {train_variations_per_keyword: 8}
   tokenizer: {width: 64, code_dim: 64, n_codes: 128, depth: 2, steps: 600}
   lm: {d_model: 128, n_heads: 4, n_layers: 3, ffn_dim: 256, steps: 600}
   judge: {width: 64, embed_dim: 32, n_layers: 3, steps: 400, augment_copies: 3}
-  generate: {clips_per_keyword: 2}
+  generate: {clips_per_keyword: 8}
 preprocess:
   ica:
     n_components: 30
