@@ -6,6 +6,7 @@ from __future__ import annotations
 import numpy as np
 import pandas as pd
 import pytest
+from loop_words import MOTION_OF, TIMING, WORDS
 
 from e2h.closedloop.calibration import (
     decoder_temperature,
@@ -15,16 +16,12 @@ from e2h.closedloop.calibration import (
     robot_reject_likelihoods,
     tempered,
 )
-from e2h.closedloop.episode import AttemptTiming, run_episode
+from e2h.closedloop.episode import run_episode
 from e2h.closedloop.executions import EXECUTION_COLUMNS, ExecutionTable
 from e2h.closedloop.metrics import summarize
 from e2h.closedloop.settings import FeedbackAwareSettings
 from e2h.closedloop.strategies import FeedbackAwareStrategy, NaiveStrategy, make_strategy
 from e2h.closedloop.trials import TrialSampler
-
-WORDS = ["running", "jumping", "walking"]
-MOTION_OF = {w: w for w in WORDS}
-TIMING = AttemptTiming(fixation_s=1.5, cue_s=0.5, thinking_s=1.5, decode_s=0.01)
 
 
 def test_tempering_keeps_the_ranking_and_flattens():

@@ -8,6 +8,7 @@ import json
 import numpy as np
 import pandas as pd
 import pytest
+from loop_words import MOTION_OF, TIMING, WORDS
 
 from e2h.closedloop.adaptation import adaptation_levels, level_after
 from e2h.closedloop.episode import AttemptTiming, classify, run_episode
@@ -26,10 +27,6 @@ from e2h.closedloop.summary import (
 from e2h.closedloop.trials import TrialPool
 from e2h.errors import E2HInputError
 from e2h.synth.settings import ProtocolSettings as SynthProtocolSettings
-
-WORDS = ["running", "jumping", "walking"]
-MOTION_OF = {w: w for w in WORDS}
-TIMING = AttemptTiming(fixation_s=1.5, cue_s=0.5, thinking_s=1.5, decode_s=0.01)
 
 
 def predictions(path, proba: np.ndarray, truth: list[str]):
