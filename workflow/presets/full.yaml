@@ -36,7 +36,7 @@ motion:
   tokenizer: {width: 64, code_dim: 64, n_codes: 128, depth: 2, steps: 1200}
   lm: {d_model: 128, n_heads: 4, n_layers: 3, ffn_dim: 256, steps: 1200}
   judge: {width: 64, embed_dim: 32, n_layers: 3, steps: 800, augment_copies: 3}
-  generate: {clips_per_keyword: 2}
+  generate: {clips_per_keyword: 8}
 preprocess:
   ica:
     n_components: 30
