@@ -164,7 +164,9 @@ def run_closed_loop(args: argparse.Namespace) -> int:
                     "episodes_per_intent": settings.episodes_per_intent,
                     "decoders": ",".join(f.name for f in args.decoder_dirs),
                     "controllers": ",".join(settings.controllers),
-                    "trials": "fresh" if args.fresh_trials else "recorded"},
+                    "trials": "fresh" if args.fresh_trials else "recorded",
+                    "decode_s": settings.protocol.decode_s,
+                    "generation_s": settings.protocol.generation_s},
             metrics=metrics, artifacts=[args.out])
     return 0
 
