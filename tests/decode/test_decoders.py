@@ -77,6 +77,18 @@ def test_covariance_conformer_shapes_and_overfit():
         assert float(torch.nn.functional.cross_entropy(model(cov), y)) < 0.05
 
 
+def test_band_covariances_are_the_real_part_of_z_z_conjugate_transposed():
+    """The two-real-products form equals the definition Re(z zᴴ)/n_times, per band."""
+    rng = np.random.default_rng(1)
+    z = (rng.standard_normal((2, 5, 3, 40)) + 1j * rng.standard_normal((2, 5, 3, 40)))
+    expected = np.stack([[np.real(z[n, :, b] @ z[n, :, b].conj().T) / 40 for b in range(3)]
+                         for n in range(2)])
+    cov = band_covariances(z.astype(np.complex64))
+    assert cov.shape == (2, 3, 5, 5) and cov.dtype == np.float32
+    np.testing.assert_allclose(cov, expected, rtol=1e-5, atol=1e-6)
+    np.testing.assert_allclose(cov, np.swapaxes(cov, -1, -2))
+
+
 def test_inference_from_coefficients_equals_the_covariance_path():
     rng = np.random.default_rng(0)
     analytic = (rng.standard_normal((3, 6, 4, 50)) + 1j * rng.standard_normal((3, 6, 4, 50)))

@@ -23,8 +23,14 @@ def band_covariances(analytic: np.ndarray) -> np.ndarray:
     """(trials, channels, bands, times) complex coefficients → float32 (trials, bands,
     channels, channels): Re(z zᴴ)/n_times per band, the power of any spatial filter w being
     ``wᵀ C w`` (what the Conformer's covariance tokeniser uses)."""
-    return (np.einsum("ncbt,ndbt->nbcd", analytic, analytic.conj()).real
-            / analytic.shape[-1]).astype(np.float32)
+    # Re(z zᴴ) = Re z Re zᵀ + Im z Im zᵀ: two real batched matrix products (BLAS), about 6×
+    # faster than the complex einsum it replaced (bench/wavelet_covariance_speed.py)
+    by_band = np.ascontiguousarray(np.swapaxes(analytic, 1, 2))  # (trials, bands, ch, times)
+    real, imag = by_band.real, by_band.imag
+    power = real @ np.swapaxes(real, -1, -2) + imag @ np.swapaxes(imag, -1, -2)
+    # BLAS does not promise C[i, j] == C[j, i] to the last bit; the whitening expects symmetry
+    power = 0.5 * (power + np.swapaxes(power, -1, -2))
+    return (power / analytic.shape[-1]).astype(np.float32)
 
 
 def morlet_analytic_fft(x: np.ndarray, sfreq: float, freqs: np.ndarray,
