@@ -49,7 +49,7 @@ def attempt_timing(protocol: ProtocolSettings, synthetic: SynthProtocolSettings,
     protocol's ``fixation_s``, ``cue_s`` and ``speech_s`` (the thinking window), in s; the
     decoding (``protocol.decode_s``, or ``measured_decode_s`` when it is ``measured``), the
     subject's decision and rest and the reset after a fall."""
-    decode_s = (measured_decode_s if protocol.decode_s == MEASURED else protocol.decode_s)
+    decode_s = measured_decode_s if protocol.decode_s == MEASURED else protocol.decode_s
     fallback = {"fixation_s": synthetic.fixation_s, "cue_s": synthetic.cue_s,
                 "thinking_s": synthetic.speech_s}
     values = {k: float(getattr(protocol, k) if getattr(protocol, k) is not None else v)
@@ -155,6 +155,7 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
         measured = {"decode_s": measured_decode_s, "generation_s": measured_generation,
                     "used": {"decode_s": settings.protocol.decode_s,
                              "generation_s": settings.protocol.generation_s}}
+        metrics[f"{decoder}.measured_decode_s"] = measured_decode_s
         temperature = decoder_temperature(folder / "predictions.tsv")
         # what the strategy knows depends on the decoder and the robot, not the adaptation step
         strategies = {c: make_strategy(strategy_name, settings.feedback_aware,
@@ -179,7 +180,6 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                 "episodes": [e.to_dict() for e in episodes]})
             prefix = f"{decoder}.{controller}" + (f".adapt{step:g}" if step else "")
             metrics |= {f"{prefix}.{k}": v for k, v in summary.items()}
-            metrics[f"{decoder}.measured_decode_s"] = measured_decode_s
             log.info("sub-%s vocab-%s %s %s %s adaptation %g dB: success %.3f, attempts %.2f, "
                      "attempt top-1 %.3f", subject, vocab, strategy_name, decoder, controller,
                      step, summary["success_rate"], summary["mean_attempts"],
