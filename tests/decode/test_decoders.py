@@ -389,3 +389,31 @@ def test_one_vs_rest_csp_finds_each_class_channel():
         assert int(np.argmax(np.abs(top))) == k
     model = fbcsp_lda([[1.0, 40.0]], 100.0, 2).fit(X[::2], y[::2])
     assert (model.predict(X[1::2]) == y[1::2]).mean() > 0.9
+
+
+def test_an_ensemble_averages_networks_trained_from_their_own_seeds(easy_features,
+                                                                     easy_subject):
+    from e2h.decode.online import TrialDecoder
+
+    cfg = easy_subject["config"]
+    subset6, seed = cfg["vocabulary"]["subset6"], cfg["seed"]
+    single = _decoder_settings(cfg, epochs=1)
+    pair = dataclasses.replace(single, train=dataclasses.replace(single.train, ensemble=2))
+    one = T.fit_final(easy_features, "conformer", "6", single, subset6=subset6, seed=seed)
+    two = T.fit_final(easy_features, "conformer", "6", pair, subset6=subset6, seed=seed)
+    networks = [k for k in one if not k.startswith("input_")]
+    assert networks and all(torch.equal(two[f"members.0.{k}"], one[k]) for k in networks)
+    assert not all(torch.equal(two[f"members.1.{k}"], one[k]) for k in networks)
+
+    def loaded(settings, state):
+        return TrialDecoder.load(easy_features, "conformer", "6", settings, state,
+                                 subset6=subset6, seed=seed).predict_proba(easy_features)
+
+    member = {k: v for k, v in two.items() if not k.startswith("members.")}
+    means = [loaded(single, member | {k: two[f"members.{m}.{k}"] for k in networks})
+             for m in range(2)]
+    np.testing.assert_allclose(loaded(pair, two), (means[0] + means[1]) / 2, atol=1e-6)
+    np.testing.assert_allclose(loaded(single, one), means[0], atol=1e-6)
+    held_out = T.cross_validate(easy_features, "conformer", "6", pair, subset6=subset6,
+                                seed=seed)
+    np.testing.assert_allclose(held_out.filter(like="p_").sum(axis=1), 1.0, atol=1e-6)

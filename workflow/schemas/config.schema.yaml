@@ -444,6 +444,7 @@ properties:
           epochs: {description: "Maximum epochs (paper 100).", type: integer, minimum: 1, maximum: 10000, default: 100}
           patience: {description: "Early stopping: epochs without a lower validation loss.", type: integer, minimum: 1, maximum: 10000, default: 15}
           min_val_trials: {description: "Early stopping only on at least this many validation trials; a fold with fewer (a real recording of 45 trials has ~5) trains on them too, for `epochs` epochs. 0 = always stop early on the validation trials there are.", type: integer, minimum: 0, maximum: 100000, default: 20}
+          ensemble: {description: "Neural decoders: networks per model, each trained apart from its own seed (seed + 7919 k), their class probabilities averaged; in every fold and in the final model. 1 = one network (the paper's). Costs that many times the training and decoding time.", type: integer, minimum: 1, maximum: 100, default: 1}
 
   tracking:
     type: object

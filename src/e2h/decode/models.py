@@ -13,6 +13,7 @@ from e2h.decode.baselines import ChancePrior, EEGNet, fbcsp_lda, mne_csp_lda
 from e2h.decode.baselines import wavelet_lda as wavelet_lda_pipeline
 from e2h.decode.conformer import BandConformer
 from e2h.decode.feature_set import FeatureSet
+from e2h.decode.neural import SeedEnsemble
 from e2h.decode.registry import COVARIANCES, EPOCHS, DecoderSpec
 from e2h.decode.scalers import ChannelBandStandardizer, CovarianceWhitener
 from e2h.decode.settings import DecoderSettings
@@ -87,10 +88,21 @@ def chance(spec: DecoderSpec, n_classes: int, sfreq: float, settings: DecoderSet
 # --- per-decoder training choices ----------------------------------------------------------
 
 
+def build_member(spec: DecoderSpec, inputs: np.ndarray, n_outputs: int, sfreq: float,
+                 settings: DecoderSettings, scaler: Any = None) -> nn.Module:
+    """One untrained network of a neural decoder for the scaled ``inputs`` (trials, ...)."""
+    return spec.builder()(spec, inputs, n_outputs, sfreq, settings, scaler)
+
+
 def build_neural(spec: DecoderSpec, inputs: np.ndarray, n_outputs: int, sfreq: float,
                  settings: DecoderSettings, scaler: Any = None) -> nn.Module:
-    """The untrained module of a neural decoder for the scaled ``inputs`` (trials, ...)."""
-    return spec.builder()(spec, inputs, n_outputs, sfreq, settings, scaler)
+    """The module a neural decoder's ``model.pt`` holds: one network, or a
+    :class:`~e2h.decode.neural.SeedEnsemble` of ``decoder.train.ensemble`` networks."""
+    n = int(settings.train.ensemble)
+    if n == 1:
+        return build_member(spec, inputs, n_outputs, sfreq, settings, scaler)
+    return SeedEnsemble([build_member(spec, inputs, n_outputs, sfreq, settings, scaler)
+                         for _ in range(n)])
 
 
 def build_estimator(spec: DecoderSpec, n_classes: int, sfreq: float, settings: DecoderSettings,

@@ -5,12 +5,16 @@ AdamW (lr, weight decay), linear warm-up over ``warmup_steps`` then linear decay
 would give fewer than ``min_batches_per_epoch`` batches (30 trials in batches of 32 would be one
 optimiser step per epoch) —, at most ``epochs`` epochs, early stopping after ``patience`` epochs
 without a lower validation loss (the best epoch's weights are kept). Every random choice
-(initial weights, batch order, band masks) comes from the seed.
+(initial weights, batch order, band masks) comes from the seed. With ``decoder.train.ensemble``
+> 1 a decoder is that many networks trained apart, each from its own seed
+(:func:`member_seed`), whose probabilities are averaged (:class:`SeedEnsemble`).
 """
 
 from __future__ import annotations
 
 import copy
+import math
+from collections.abc import Sequence
 
 import numpy as np
 import torch
@@ -25,6 +29,35 @@ def device_of(settings: DecoderSettings) -> torch.device:
     if choice == "auto":
         choice = "cuda" if torch.cuda.is_available() else "cpu"
     return torch.device(choice)
+
+
+MEMBER_SEED_STEP = 7919  # a prime, so member seeds never meet the next fold's (seed + 1000 k)
+
+
+def member_seed(seed: int, member: int) -> int:
+    """The seed of an ensemble's ``member``-th network; member 0 keeps ``seed``, so an ensemble
+    of one is the single network of the same seed."""
+    return int(seed) + MEMBER_SEED_STEP * int(member)
+
+
+class SeedEnsemble(nn.Module):
+    """Networks of one architecture trained apart from different seeds, used as one decoder.
+
+    ``forward(x)`` returns the log of the members' mean class probabilities, (batch, n_outputs):
+    its softmax is that mean. Averaging seeds removes the part of a small training set's
+    accuracy that is the draw of the initial weights and batches (on 45 real trials one seed
+    to the next moves a Conformer by up to three trials).
+    """
+
+    def __init__(self, members: Sequence[nn.Module]):
+        super().__init__()
+        if not members:
+            raise ValueError("an ensemble needs at least one member")
+        self.members = nn.ModuleList(members)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        log_p = torch.stack([torch.log_softmax(m(x), 1) for m in self.members])
+        return torch.logsumexp(log_p, 0) - math.log(len(self.members))
 
 
 def _lr_lambda(warmup: int, total: int, lr: float, final_lr: float):

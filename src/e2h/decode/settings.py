@@ -100,6 +100,7 @@ class TrainSettings:
     epochs: int = 100
     patience: int = 15
     min_val_trials: int = 20
+    ensemble: int = 1
 
 
 @section("decoder")

@@ -29,12 +29,13 @@ from e2h.decode.feature_set import FeatureSet, as_feature_set
 from e2h.decode.metrics import PROBA_PREFIX
 from e2h.decode.models import (
     build_estimator,
+    build_member,
     build_neural,
     decoder_inputs,
     input_scaler,
     loss_weights,
 )
-from e2h.decode.neural import predict_proba, train_neural
+from e2h.decode.neural import SeedEnsemble, member_seed, predict_proba, train_neural
 from e2h.decode.registry import DecoderSpec, decoder_spec
 from e2h.decode.settings import DecoderSettings
 from e2h.decode.splits import Fold, make_folds, split_kind
@@ -76,13 +77,10 @@ def _fit_predict(spec: DecoderSpec, inputs: np.ndarray, y: np.ndarray, fold: Fol
             train, val = np.sort(np.concatenate([train, val])), val[:0]
         scaler = input_scaler(spec, settings).fit(inputs[train], y[train])
         train_x = scaler.transform(inputs[train])
-        torch.manual_seed(seed)  # the initial weights come from the fold's seed too
-        model = build_neural(spec, train_x, n_classes, sfreq, settings, scaler)
-        alpha, beta = loss_weights(spec, settings)
         val_x = scaler.transform(inputs[val]) if len(val) else None
-        model, history, best_epoch = train_neural(
-            model, train_x, y[train], val_x, y[val] if len(val) else None, settings, seed,
-            alpha, beta)
+        model, history, best_epoch = _train_networks(
+            spec, train_x, y[train], val_x, y[val] if len(val) else None, n_classes, sfreq,
+            settings, scaler, seed)
         return predict_proba(model, scaler.transform(inputs[fold.test])), history, best_epoch
     train = np.concatenate([fold.train, fold.val])
     model = build_estimator(spec, n_classes, sfreq, settings, seed).fit(inputs[train], y[train])
@@ -90,6 +88,29 @@ def _fit_predict(spec: DecoderSpec, inputs: np.ndarray, y: np.ndarray, fold: Fol
     proba[:, getattr(model, "classes_", np.arange(n_classes))] = model.predict_proba(
         inputs[fold.test])
     return proba, {}, 0
+
+
+def _train_networks(spec: DecoderSpec, train_x: np.ndarray, y_train: np.ndarray,
+                    val_x: np.ndarray | None, y_val: np.ndarray | None, n_classes: int,
+                    sfreq: float, settings: DecoderSettings, scaler, seed: int,
+                    epochs: int | None = None) -> tuple[torch.nn.Module, dict, int]:
+    """A neural decoder trained on scaled inputs: ``decoder.train.ensemble`` networks, each
+    with its initial weights, batches and masks from :func:`member_seed`. Returns (the network
+    or the :class:`SeedEnsemble`, the first network's history, the median of the networks'
+    best epochs)."""
+    alpha, beta = loss_weights(spec, settings)
+    networks, histories, best_epochs = [], [], []
+    for member in range(int(settings.train.ensemble)):
+        own_seed = member_seed(seed, member)
+        torch.manual_seed(own_seed)  # the initial weights come from the seed too
+        network = build_member(spec, train_x, n_classes, sfreq, settings, scaler)
+        network, history, best_epoch = train_neural(network, train_x, y_train, val_x, y_val,
+                                                    settings, own_seed, alpha, beta, epochs)
+        networks.append(network)
+        histories.append(history)
+        best_epochs.append(best_epoch)
+    model = networks[0] if len(networks) == 1 else SeedEnsemble(networks).eval()
+    return model, histories[0], int(np.median(best_epochs))
 
 
 def _vocab_arrays(features: FeatureSet, spec: DecoderSpec, vocab: str,
@@ -166,12 +187,8 @@ def fit_final(features: FeatureSet | Path | str, decoder: str, vocab: str,
     if spec.neural:
         scaler = input_scaler(spec, settings).fit(inputs, y)
         train_x = scaler.transform(inputs)
-        torch.manual_seed(seed)
-        model = build_neural(spec, train_x, len(keywords), features.epochs_sfreq, settings,
-                             scaler)
-        alpha, beta = loss_weights(spec, settings)
-        model, _, _ = train_neural(model, train_x, y, None, None, settings, seed, alpha, beta,
-                                   epochs=epochs)
+        model, _, _ = _train_networks(spec, train_x, y, None, None, len(keywords),
+                                      features.epochs_sfreq, settings, scaler, seed, epochs)
         state = {k: v.detach().cpu() for k, v in model.state_dict().items()}
         state |= {k: torch.from_numpy(v) for k, v in scaler.state().items()}
         return state
