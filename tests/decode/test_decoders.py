@@ -265,13 +265,13 @@ def test_normalisation_is_fitted_on_training_trials_only(easy_features, easy_sub
 def test_six_word_run_sees_only_six_classes(easy_features, easy_subject, monkeypatch):
     cfg = easy_subject["config"]
     outputs = []
-    original = T.build_neural
+    original = T.build_member
 
     def spy(spec, inputs, n_outputs, sfreq, settings, scaler=None):
         outputs.append((n_outputs, len(inputs)))
         return original(spec, inputs, n_outputs, sfreq, settings, scaler)
 
-    monkeypatch.setattr(T, "build_neural", spy)
+    monkeypatch.setattr(T, "build_member", spy)
     predictions = _cross_validate(easy_features, "eegnet", "6", cfg, epochs=1)
     subset = cfg["vocabulary"]["subset6"]
     assert [c.removeprefix("p_") for c in predictions.columns if c.startswith("p_")] == subset
