@@ -31,7 +31,7 @@ def device_of(settings: DecoderSettings) -> torch.device:
     return torch.device(choice)
 
 
-MEMBER_SEED_STEP = 7919  # a prime, so member seeds never meet the next fold's (seed + 1000 k)
+MEMBER_SEED_STEP = 7919  # prime: under 1000 members no seed meets another fold's (seed + 1000 k)
 
 
 def member_seed(seed: int, member: int) -> int:
