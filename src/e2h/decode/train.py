@@ -99,18 +99,16 @@ def _train_networks(spec: DecoderSpec, train_x: np.ndarray, y_train: np.ndarray,
     or the :class:`SeedEnsemble`, the first network's history, the median of the networks'
     best epochs)."""
     alpha, beta = loss_weights(spec, settings)
-    networks, histories, best_epochs = [], [], []
+    trained = []
     for member in range(int(settings.train.ensemble)):
         own_seed = member_seed(seed, member)
         torch.manual_seed(own_seed)  # the initial weights come from the seed too
         network = build_member(spec, train_x, n_classes, sfreq, settings, scaler)
-        network, history, best_epoch = train_neural(network, train_x, y_train, val_x, y_val,
-                                                    settings, own_seed, alpha, beta, epochs)
-        networks.append(network)
-        histories.append(history)
-        best_epochs.append(best_epoch)
+        trained.append(train_neural(network, train_x, y_train, val_x, y_val, settings,
+                                    own_seed, alpha, beta, epochs))
+    networks = [network for network, _, _ in trained]
     model = networks[0] if len(networks) == 1 else SeedEnsemble(networks).eval()
-    return model, histories[0], int(np.median(best_epochs))
+    return model, trained[0][1], int(np.median([best for _, _, best in trained]))
 
 
 def _vocab_arrays(features: FeatureSet, spec: DecoderSpec, vocab: str,

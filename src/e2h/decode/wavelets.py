@@ -23,7 +23,7 @@ def band_covariances(analytic: np.ndarray) -> np.ndarray:
     """(trials, channels, bands, times) complex coefficients → float32 (trials, bands,
     channels, channels): Re(z zᴴ)/n_times per band, the power of any spatial filter w being
     ``wᵀ C w`` (what the Conformer's covariance tokeniser uses)."""
-    # Re(z zᴴ) = Re z Re zᵀ + Im z Im zᵀ: two real batched matrix products (BLAS), about 6×
+    # Re(z zᴴ) = Re z Re zᵀ + Im z Im zᵀ: two real batched matrix products (BLAS), 10–13×
     # faster than the complex einsum it replaced (bench/wavelet_covariance_speed.py)
     by_band = np.ascontiguousarray(np.swapaxes(analytic, 1, 2))  # (trials, bands, ch, times)
     real, imag = by_band.real, by_band.imag
