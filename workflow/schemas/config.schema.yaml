@@ -825,9 +825,11 @@ properties:
           control policy (policy, default), the trajectory optimiser (optimiser: offline, about
           5 CPU s per clip-second at the default optimiser settings, so far slower than real
           time; the closed loop then measures what an ideal model-based controller reaches), or
-          the open-loop replay (open_loop). The executions table and the run name it.
+          the open-loop replay (open_loop), or the whole-body controller (wbc: inverse
+          dynamics with contact forces, balance first, faster than real time; control.wbc).
+          The executions table and the run name it.
         type: string
-        enum: [policy, optimiser, open_loop]
+        enum: [policy, optimiser, open_loop, wbc]
         default: policy
       release_dir: {description: "Folder of release checkpoints; null → resources/policies of the repository (the committed releases, whatever the run's working directory).", type: [string, "null"], default: null}
       keywords:
@@ -983,6 +985,29 @@ properties:
           max_shift_m: {description: "Largest centre-of-mass shift of one pass, m.", type: number, exclusiveMinimum: 0, default: 0.1}
           smoothing: {description: "Weight of the smoothness of the pelvis shift (second differences).", type: number, minimum: 0, default: 0.05}
           time_scales: {description: "Slow-down factors tried, smallest first, where torque or speed limits are exceeded.", type: array, items: {type: number, minimum: 1.0}, default: [1.25, 1.5, 2.0]}
+      wbc:
+        description: "The whole-body controller (src/e2h/control/wbc.py): per control step one bounded least-squares problem over the accelerations and the sole-corner friction-pyramid forces of the feet on the floor (base dynamics, no slip, centre of mass inside the support, tracking, effort), turned into servo targets. Runs on the nominal model, faster than real time; no stepping."
+        type: object
+        default: {}
+        additionalProperties: false
+        properties:
+          root_position_gain: {description: "PD gain of the root position's desired acceleration, 1/s^2 (critically damped).", type: number, minimum: 0, default: 50.0}
+          root_orientation_gain: {description: "PD gain of the root orientation's desired angular acceleration, 1/s^2.", type: number, minimum: 0, default: 100.0}
+          joint_gain: {description: "PD gain of the joints' desired accelerations, 1/s^2.", type: number, minimum: 0, default: 100.0}
+          com_gain: {description: "PD gain of the centre of mass towards the reference's, projected inside the support, 1/s^2.", type: number, minimum: 0, default: 50.0}
+          support_margin_m: {description: "How far inside the support polygon the centre-of-mass target is kept, m.", type: number, minimum: 0, default: 0.02}
+          dynamics_weight: {description: "Weight of the floating base's Newton-Euler rows (per body weight).", type: number, exclusiveMinimum: 0, default: 1000.0}
+          contact_weight: {description: "Weight of the no-slip rows of the stance sole corners.", type: number, minimum: 0, default: 30.0}
+          contact_damping: {description: "Damping of the stance corners' velocity in the no-slip rows, 1/s.", type: number, minimum: 0, default: 20.0}
+          landing_gain: {description: "Gain that brings a reference-stance foot in the air down flat, 1/s^2.", type: number, minimum: 0, default: 100.0}
+          landing_weight: {description: "Weight of the landing rows.", type: number, minimum: 0, default: 10.0}
+          com_weight: {description: "Weight of the centre-of-mass rows.", type: number, minimum: 0, default: 10.0}
+          root_position_weight: {description: "Weight of the root position tracking rows.", type: number, minimum: 0, default: 0.1}
+          root_orientation_weight: {description: "Weight of the root orientation tracking rows.", type: number, minimum: 0, default: 30.0}
+          joint_weight: {description: "Weight of the joint tracking rows.", type: number, minimum: 0, default: 1.0}
+          stance_leg_weight: {description: "Weight of the joint tracking rows of a stance foot's leg (weak: the planted foot and the centre of mass place the pelvis).", type: number, minimum: 0, default: 0.05}
+          effort_weight: {description: "Weight of the joint torques relative to their limits.", type: number, minimum: 0, default: 0.3}
+          regularisation: {description: "Weight of the friction-pyramid coefficients (weight-normalised).", type: number, minimum: 0, default: 0.001}
       optimiser:
         description: "The trajectory optimiser (src/e2h/control/optimiser.py): receding-horizon sampling MPC (MPPI over mujoco.rollout) of the servo targets in the env's residual action space; the experts the policy is distilled from. Offline, slower than real time."
         type: object

@@ -1,9 +1,10 @@
 """Measuring the executions (``e2h closedloop execute``): every generated robot clip executed in
 MuJoCo by the controller ``control.controller`` names — the control policy (``policy``), the
-trajectory optimiser (``optimiser``: offline, slower than real time) or the open-loop replay
-(``open_loop``) — and judged, as described in :mod:`e2h.closedloop.executions`; plus the
-generation latency the episodes add to an attempt. The rows' ``policy`` column, the latency
-file and the run's metrics name the controller."""
+trajectory optimiser (``optimiser``: offline, slower than real time), the whole-body
+controller (``wbc``, :mod:`e2h.control.wbc`) or the open-loop replay (``open_loop``) — and
+judged, as described in :mod:`e2h.closedloop.executions`; plus the generation latency the
+episodes add to an attempt. The rows' ``policy`` column, the latency file and the run's metrics
+name the controller."""
 
 from __future__ import annotations
 
@@ -25,6 +26,7 @@ from e2h.control.policy import load_policy
 from e2h.control.reference import load_references
 from e2h.control.settings import ControlSettings, derive_seed
 from e2h.control.tables import write_tsv
+from e2h.control.wbc import WholeBodyController, wbc_settings
 from e2h.errors import E2HInputError
 from e2h.io_utils import write_json
 from e2h.motion.generate import MotionGenerator, description, keyword_seed, load_torch
@@ -126,8 +128,8 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                        make_env: Callable[[list], Any], load_refs: Callable[[Sequence[Path]], list],
                        judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
                        robot_name: str, stance: StanceReturn,
-                       optimise: Callable[[Any, int], tuple] | None = None
-                       ) -> list[dict[str, Any]]:
+                       execute: Callable[[Any, int], tuple] | None = None,
+                       executor: str = "optimiser") -> list[dict[str, Any]]:
     """Execute every clip of every keyword ``rollouts`` times, then the way back to the stance
     from where the robot stands (unless it fell), by the same controller; one row per
     execution.
@@ -140,9 +142,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         make_env: references → a TienKungEnv over them (randomisation as evaluation).
         load_refs: clip files → control references at the policy rate.
         stance: the way back to the stance, executed and timed.
-        optimise: (reference, seed) → (qpos, fell): when given, the trajectory optimiser
-            executes every clip (and the way back) instead of a policy (``policy`` column
-            ``optimiser``).
+        execute: (reference, seed) → (qpos, fell): when given, this controller (the trajectory
+            optimiser, the whole-body controller) executes every clip (and the way back)
+            instead of a policy; ``executor`` names it in the ``policy`` column.
     """
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
@@ -160,9 +162,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
             for c_index, ref in enumerate(refs):
                 for r in range(int(rollouts)):
                     run_seed = seed + 10_000 * k_index + 100 * c_index + r
-                    if optimise is not None:
-                        qpos, fell = optimise(ref, run_seed)
-                        controller = optimise
+                    if execute is not None:
+                        qpos, fell = execute(ref, run_seed)
+                        controller = execute
                     else:
                         qpos, fell = rollout_qpos(env, act, c_index, run_seed)
                         controller = stance.with_policy(act)
@@ -172,7 +174,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
                     rows.append({
                         "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
-                        "policy": "optimiser" if optimise is not None else policy_of[keyword],
+                        "policy": executor if execute is not None else policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
                         "clip_s": ref.duration, "file": path.name}
@@ -193,7 +195,7 @@ def kinematic_row(path: Path, ref, keyword: str, judge, robot_kinematics, out_di
             } | verdict(judge, robot_kinematics, Path(path), keyword)
 
 
-CONTROLLERS = ("policy", "optimiser", "open_loop")
+CONTROLLERS = ("policy", "optimiser", "open_loop", "wbc")
 
 
 class OpenLoop:
@@ -215,6 +217,19 @@ def optimised_qpos(ref, spec: RobotSpec, control: ControlSettings, seed: int
     except Diverged:
         return ref.qpos[:1].copy(), True
     return result["qpos"], bool(result["fell"])
+
+
+def wbc_executor(wbc: WholeBodyController, make_env: Callable[[list], Any]
+                 ) -> Callable[[Any, int], tuple[np.ndarray, bool]]:
+    """(reference, seed) → (qpos, fell) of the whole-body controller tracking the reference in
+    a fresh env (``make_env``: absolute actions, randomisation as evaluation)."""
+    def run(ref, seed: int) -> tuple[np.ndarray, bool]:
+        env = make_env([ref])
+        try:
+            return rollout_qpos(env, lambda obs: wbc.action(env), 0, seed)
+        finally:
+            env.close()
+    return run
 
 
 def generation_latency(generator, keywords: Sequence[str], seed: int,
@@ -268,9 +283,17 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
     kinematics = RobotModel.load(spec)
     start = time.perf_counter()
     out_dir.mkdir(parents=True, exist_ok=True)
-    def make_env(refs):
-        return TienKungEnv(references=refs, settings=control, spec=spec, randomize=randomize,
+    def make_env(refs, settings: ControlSettings = control):
+        return TienKungEnv(references=refs, settings=settings, spec=spec, randomize=randomize,
                            random_start=False)
+
+    executor = None
+    if controller == "optimiser":
+        def executor(ref, s):
+            return optimised_qpos(ref, spec, control, s)
+    elif controller == "wbc":
+        executor = wbc_executor(WholeBodyController(sim, control),
+                                lambda refs: make_env(refs, wbc_settings(control)))
 
     rows = measure_executions(
         by_keyword, models, policy_of, trained, make_env=make_env,
@@ -278,8 +301,7 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
         robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
         seed=derive_seed(seed, 23), robot_name=spec.name,
         stance=StanceReturn(sim, dt, return_stance, make_env),
-        optimise=((lambda ref, s: optimised_qpos(ref, spec, control, s))
-                  if controller == "optimiser" else None))
+        execute=executor, executor=controller)
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)

@@ -185,6 +185,31 @@ class OptimiserSettings:
 
 
 @dataclass(frozen=True, kw_only=True)
+class WbcSettings:
+    """``control.wbc``: the whole-body controller (:mod:`.wbc`): PD gains of the desired
+    accelerations (1/s², critically damped), the centre-of-mass gain and the support margin (m),
+    the weights of its least-squares rows, the no-slip damping and the landing gain (1/s, 1/s²)."""
+
+    root_position_gain: float = 50.0
+    root_orientation_gain: float = 100.0
+    joint_gain: float = 100.0
+    com_gain: float = 50.0
+    support_margin_m: float = 0.02
+    dynamics_weight: float = 1000.0
+    contact_weight: float = 30.0
+    contact_damping: float = 20.0
+    landing_gain: float = 100.0
+    landing_weight: float = 10.0
+    com_weight: float = 10.0
+    root_position_weight: float = 0.1
+    root_orientation_weight: float = 30.0
+    joint_weight: float = 1.0
+    stance_leg_weight: float = 0.05
+    effort_weight: float = 0.3
+    regularisation: float = 1.0e-3
+
+
+@dataclass(frozen=True, kw_only=True)
 class DistillSettings:
     """``control.distill``: behaviour cloning, DAgger with the optimiser as teacher, PPO (+ AMP)
     fine-tuning (:mod:`.distill`; with ``control.policy: distill``)."""
@@ -244,6 +269,7 @@ class ControlSettings:
     physics_check: PhysicsCheckSettings = field(default_factory=PhysicsCheckSettings)
     repair: RepairSettings = field(default_factory=RepairSettings)
     optimiser: OptimiserSettings = field(default_factory=OptimiserSettings)
+    wbc: WbcSettings = field(default_factory=WbcSettings)
     distill: DistillSettings = field(default_factory=DistillSettings)
     eval: EvalSettings = field(default_factory=EvalSettings)
     render: RenderSettings = field(default_factory=RenderSettings)
