@@ -263,13 +263,13 @@ def test_feasible_and_evaluate_commands_write_their_tables_and_log(wave_clips, t
         p.name for p in wave_clips)
     run = find_runs(TINY, stage="feasible_references")[0]
     assert run.data.params["passes"] == "2" and run.data.metrics["survival_fraction"] == 1.0
-    # without a policy folder: the open-loop baseline alone
+    # without a policy folder: the open-loop baseline and the whole-body controller
     assert main(["control", "evaluate", "--config-json", json.dumps(TINY), "--name", "multi",
                  "--clips", *map(str, wave_clips), "--seen", "--out",
                  str(tmp_path / "eval.json"), "--table", str(tmp_path / "eval.tsv")]) == 0
     evaluation = json.loads((tmp_path / "eval.json").read_text())
-    assert {r["controller"] for r in evaluation["table"]} == {"open_loop"}
-    assert len(evaluation["episodes"]) == 2 * 2          # clips × control.eval.episodes
+    assert {r["controller"] for r in evaluation["table"]} == {"open_loop", "wbc"}
+    assert len(evaluation["episodes"]) == 2 * 2 * 2      # controllers × clips × episodes
     assert all(line.endswith("\tseen") for line in
                (tmp_path / "eval.tsv").read_text().splitlines()[1:])
     run = find_runs(TINY, stage="evaluate_policy")[0]

@@ -1057,6 +1057,7 @@ properties:
         properties:
           episodes: {description: "Episodes per clip and controller.", type: integer, minimum: 1, default: 2}
           randomize: {description: "Evaluate with the randomisation settings on.", type: boolean, default: true}
+          wbc: {description: "Evaluate the whole-body controller (control.wbc) beside the open-loop replay and the policy (controller wbc in eval.tsv).", type: boolean, default: true}
       render:
         type: object
         default: {}

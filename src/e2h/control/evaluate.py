@@ -42,6 +42,7 @@ from e2h.control.policy import load_policy
 from e2h.control.reference import Reference, load_references
 from e2h.control.settings import ControlSettings, derive_seed
 from e2h.control.tables import write_tsv
+from e2h.control.wbc import WholeBodyController, wbc_settings
 from e2h.errors import E2HInputError
 from e2h.io_utils import write_json
 from e2h.motion.generate import load_torch
@@ -155,9 +156,10 @@ def run_episode(env: TienKungEnv, act: Callable[[np.ndarray], np.ndarray], clip:
 
 def evaluate(references: Sequence[Reference], settings: ControlSettings, spec: RobotSpec, *,
              policy=None, disc=None, episodes: int = 2, seed: int = 0,
-             randomize: bool = True, judge=None) -> list[dict[str, Any]]:
-    """Rows (one per controller × clip × episode) for the open-loop baseline and the policy;
-    ``judge``: an :class:`e2h.motion.judge.Judge` for the keyword verdicts (None → NaN)."""
+             randomize: bool = True, judge=None, wbc: bool = False) -> list[dict[str, Any]]:
+    """Rows (one per controller × clip × episode) for the open-loop baseline, the whole-body
+    controller (when ``wbc``) and the policy; ``judge``: an :class:`e2h.motion.judge.Judge` for
+    the keyword verdicts (None → NaN)."""
     rows = []
     baseline_settings = dataclasses.replace(
         settings, env=dataclasses.replace(settings.env, action_mode="residual"))
@@ -165,6 +167,11 @@ def evaluate(references: Sequence[Reference], settings: ControlSettings, spec: R
                            randomize=randomize, random_start=False)
     zeros = np.zeros(baseline.action_space.shape, np.float32)
     controllers = [("open_loop", baseline, lambda obs: zeros)]
+    if wbc:
+        wbc_env = TienKungEnv(references=references, settings=wbc_settings(settings), spec=spec,
+                              randomize=randomize, random_start=False)
+        tracker = WholeBodyController(wbc_env.robot, settings)
+        controllers.append(("wbc", wbc_env, lambda obs: tracker.action(wbc_env)))
     if policy is not None:
         env = TienKungEnv(references=references, settings=settings, spec=spec,
                           randomize=randomize, random_start=False)
@@ -264,11 +271,12 @@ def evaluate_policy(name: str, clips: Sequence[Path], settings: ControlSettings,
     judge = Judge.from_state(load_torch(judge_path)) if judge_path is not None else None
     rows = evaluate(refs, settings, spec, policy=model, disc=disc,
                     episodes=int(settings.eval.episodes), seed=derive_seed(seed, 13),
-                    randomize=bool(settings.eval.randomize), judge=judge)
+                    randomize=bool(settings.eval.randomize), judge=judge,
+                    wbc=bool(settings.eval.wbc))
     for row in rows:
         row["randomized"] = bool(settings.eval.randomize)
-    if optimiser is not None:          # beside the replay baseline, before the policy
-        first_policy = next((i for i, r in enumerate(rows) if r["controller"] != "open_loop"),
+    if optimiser is not None:          # beside the model-based controllers, before the policy
+        first_policy = next((i for i, r in enumerate(rows) if r["controller"] == "policy"),
                             len(rows))
         rows[first_policy:first_policy] = optimiser_rows(optimiser, [r.name for r in refs])
     table = per_keyword(rows)

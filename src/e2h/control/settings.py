@@ -232,10 +232,12 @@ class DistillSettings:
 
 @dataclass(frozen=True, kw_only=True)
 class EvalSettings:
-    """``control.eval``: episodes per clip and controller, randomisation on or off."""
+    """``control.eval``: episodes per clip and controller, randomisation on or off, whether
+    the whole-body controller (:mod:`.wbc`) is evaluated beside the replay and the policy."""
 
     episodes: int = 2
     randomize: bool = True
+    wbc: bool = True
 
 
 @dataclass(frozen=True, kw_only=True)
