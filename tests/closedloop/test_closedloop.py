@@ -22,6 +22,7 @@ from e2h.closedloop.summary import (
     SUMMARY_COLUMNS,
     closed_loop_summary,
     read_summary_rows,
+    robot_name,
     summary_rows,
 )
 from e2h.closedloop.trials import TrialPool
@@ -195,6 +196,20 @@ def test_execution_table_reads_one_controller(tmp_path):
     pd.DataFrame(rows[:1]).to_csv(path, sep="\t", index=False)
     with pytest.raises(E2HInputError, match="controller"):
         ExecutionTable.read(path, {}, "kinematic")
+
+
+def test_the_summary_names_the_controller_in_the_policys_place(tmp_path):
+    rows = [{c: 0 for c in EXECUTION_COLUMNS} | {"controller": controller, "policy": policy,
+                                                  "keyword": "running", "clip": "running_0",
+                                                  "judged": "running", "file": "x.npz"}
+            for controller, policy in (("policy", "wbc"), ("kinematic", ""))]
+    path = tmp_path / "executions.tsv"
+    pd.DataFrame(rows).to_csv(path, sep="\t", index=False)
+    assert ExecutionTable.read(path, {}, "policy").executed_by == "wbc"
+    assert ExecutionTable.read(path, {}, "kinematic").executed_by == "kinematic"
+    assert robot_name({"controller": "policy", "executed_by": "wbc"}) == "policy (wbc)"
+    assert robot_name({"controller": "policy", "executed_by": "multi"}) == "policy"
+    assert robot_name({"controller": "kinematic", "executed_by": "kinematic"}) == "kinematic"
 
 
 def test_attempt_timing_falls_back_to_the_synthetic_protocol():

@@ -170,7 +170,8 @@ def closed_loop_episodes(settings: ClosedLoopSettings, subject: str, vocab: str,
                                             timing, settings, motion_of, seed, step)
             summary = summarize(episodes) | {"robot_ceiling": ceilings[controller]}
             payload["runs"].append({
-                "decoder": decoder, "controller": controller, "adaptation_db": float(step),
+                "decoder": decoder, "controller": controller,
+                "executed_by": executions.executed_by, "adaptation_db": float(step),
                 "trials": "recorded" if fresh_trials is None else "fresh",
                 "strategy": strategy_description(strategy, pool.keywords),
                 "summary": summary,

@@ -302,6 +302,10 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
         seed=derive_seed(seed, 23), robot_name=spec.name,
         stance=StanceReturn(sim, dt, return_stance, make_env),
         execute=executor, executor=controller)
+    if controller == "open_loop":            # the replay ran in every policy's place
+        for row in rows:
+            if row["controller"] == "policy":
+                row["policy"] = "open_loop"
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)

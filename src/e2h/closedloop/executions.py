@@ -107,6 +107,14 @@ class ExecutionTable:
         return cls(rows, latency, controller)
 
     @property
+    def executed_by(self) -> str:
+        """What executed these rows: the policies' names, ``optimiser`` or ``wbc`` (the
+        ``policy`` column), or ``kinematic``."""
+        if self.controller == "kinematic" or "policy" not in self.rows:
+            return self.controller
+        return ",".join(sorted({str(p) for p in self.rows["policy"] if str(p)})) or self.controller
+
+    @property
     def keywords(self) -> list[str]:
         return sorted(self._by_keyword)
 

@@ -29,6 +29,7 @@ SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "contro
                    "repeated_trial_share", "robot_ceiling")
 PAPER_SUCCESS = {"6": 0.5234, "24": 0.3822}
 CONDITION = ("vocab", "strategy", "decoder", "controller", "adaptation_db")
+NOT_A_POLICY = ("optimiser", "wbc", "open_loop")   # controllers in the policy rows' place
 
 
 def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
@@ -41,6 +42,7 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
             rows.append({"subject": result["subject"], "vocab": result["vocab"],
                          "n_words": n_words, "strategy": result["strategy"],
                          "decoder": run["decoder"], "controller": run["controller"],
+                         "executed_by": run.get("executed_by", run["controller"]),
                          "adaptation_db": float(run.get("adaptation_db", 0.0)),
                          "trials": run.get("trials", "recorded")}
                         | run["summary"])
@@ -50,7 +52,8 @@ def summary_rows(results: Sequence[Mapping[str, Any]]) -> list[dict[str, Any]]:
         mine = [r for r in rows if tuple(r[c] for c in condition) == key]
         mean = dict(zip(condition, key, strict=True)) | {"subject": "mean",
                                                          "n_words": mine[0]["n_words"],
-                                                         "trials": mine[0]["trials"]}
+                                                         "trials": mine[0]["trials"],
+                                                         "executed_by": mine[0]["executed_by"]}
         for column in SUMMARY_COLUMNS[SUMMARY_COLUMNS.index("episodes"):]:
             values = np.array([r.get(column, np.nan) for r in mine], float)
             mean[column] = (float(np.nanmean(values)) if np.isfinite(values).any()
@@ -74,7 +77,7 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
         mine = {r["subject"]: r for r in rows if r["subject"] != "mean"
                 and all(r[c] == mean[c] for c in condition)}
         row = {"words": f"{mean['n_words']} ({mean['vocab']})", "decoder": mean["decoder"],
-               "robot": mean["controller"], "strategy": mean["strategy"],
+               "robot": robot_name(mean), "strategy": mean["strategy"],
                "adaptation": _adaptation(mean)}
         row |= {f"sub-{s}": _pct(mine[s]["success_rate"]) if s in mine else "" for s in subjects}
         row |= {"mean": _pct(mean["success_rate"]),
@@ -90,6 +93,13 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
                 else ""}
         out.append(row)
     return out
+
+
+def robot_name(row: Mapping[str, Any]) -> str:
+    """The robot of a summary row: ``kinematic``, ``policy``, or the controller that executed
+    in the policy's place (``policy (wbc)``, ``policy (optimiser)``, ``policy (open_loop)``)."""
+    controller, executed_by = row["controller"], row.get("executed_by", row["controller"])
+    return f"{controller} ({executed_by})" if executed_by in NOT_A_POLICY else controller
 
 
 def _adaptation(row: Mapping[str, Any]) -> str:
