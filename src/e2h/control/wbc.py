@@ -46,30 +46,21 @@ import numpy as np
 from scipy.optimize import lsq_linear
 
 from e2h.control.contact_qp import cone_edges
+from e2h.control.leg_ik import LegIK
 from e2h.control.reference import Reference
 from e2h.control.repair import project_inside
 from e2h.control.settings import ControlSettings, WbcSettings
 from e2h.control.state import foot_contacts
 from e2h.robot.dynamics import InverseDynamics, trajectory_derivatives
-from e2h.robot.model import SIDES, RobotModel
+from e2h.robot.model import RobotModel
 
 
 def leg_joints(robot: RobotModel) -> list[np.ndarray]:
     """Per side (``SIDES`` order), the indices (into the actuated joints) of the joints on the
-    chain from the root to that foot's sole."""
-    model = robot.model
-    joint_index = {int(model.dof_jntid[dof]): i for i, dof in enumerate(robot.joint_dof)}
-    legs = []
-    for side in SIDES:
-        body = int(model.site_bodyid[robot.sole_sites[side][0]])
-        chain = []
-        while body > 0:
-            first = int(model.body_jntadr[body])
-            chain += [joint_index[j] for j in range(first, first + int(model.body_jntnum[body]))
-                      if j in joint_index]
-            body = int(model.body_parentid[body])
-        legs.append(np.array(sorted(chain), dtype=int))
-    return legs
+    chain from the root to that foot (the chains :class:`~e2h.control.leg_ik.LegIK` moves)."""
+    index = {int(dof): i for i, dof in enumerate(robot.joint_dof)}
+    return [np.array(sorted(index[int(d)] for d in dofs if int(d) in index), dtype=int)
+            for dofs in LegIK(robot).dofs]
 
 
 @dataclasses.dataclass
