@@ -19,7 +19,7 @@ from e2h.errors import E2HInputError
 from e2h.io_utils import atomic_path
 
 SUMMARY_COLUMNS = ("subject", "vocab", "n_words", "strategy", "decoder", "controller",
-                   "adaptation_db", "trials", "episodes",
+                   "executed_by", "adaptation_db", "trials", "episodes",
                    "success_rate", "attempt_top1", "first_attempt_top1", "mean_attempts",
                    "mean_time_to_success_s", "mean_attempt_s", "mean_protocol_s",
                    "mean_decode_s", "mean_generation_s", "mean_execution_s", "mean_decide_s",
@@ -98,7 +98,9 @@ def paper_table(rows: Sequence[Mapping[str, Any]]) -> list[dict[str, str]]:
 def robot_name(row: Mapping[str, Any]) -> str:
     """The robot of a summary row: ``kinematic``, ``policy``, or the controller that executed
     in the policy's place (``policy (wbc)``, ``policy (optimiser)``, ``policy (open_loop)``)."""
-    controller, executed_by = row["controller"], row.get("executed_by", row["controller"])
+    controller = row["controller"]
+    executed_by = row.get("executed_by")
+    executed_by = executed_by if isinstance(executed_by, str) else controller
     return f"{controller} ({executed_by})" if executed_by in NOT_A_POLICY else controller
 
 
@@ -109,7 +111,7 @@ def _adaptation(row: Mapping[str, Any]) -> str:
 
 def _condition(row: Mapping[str, Any]) -> str:
     adapts = f", adapts {_adaptation(row)}" if float(row.get("adaptation_db", 0.0)) else ""
-    return (f"{row['n_words']} words, {row['decoder']}, {row['controller']}, "
+    return (f"{row['n_words']} words, {row['decoder']}, {robot_name(row)}, "
             f"{str(row['strategy']).replace('_', '-')}{adapts}")
 
 
