@@ -67,10 +67,9 @@ def test_standing_torques_carry_the_weight_through_the_feet(robot):
                       wbc.track(ref).com[0], np.zeros(3))
     assert np.abs(heights).max() < 0.01               # the stand's soles are on the floor
     assert np.all(np.abs(tau) < 0.5 * robot.effort)
-    # the base rows were met: what the joints and the assumed contacts give the base is its
-    # weight (Newton–Euler on the standing robot)
-    h = wbc.idyn.generalized_forces(qpos, zero, zero)
-    assert h[2] == pytest.approx(wbc.idyn.weight, rel=0.01)
+    # the feet push up with the body weight and no net horizontal force
+    assert wbc.contact_force[2] == pytest.approx(wbc.idyn.weight, rel=0.02)
+    assert np.abs(wbc.contact_force[0:2]).max() < 0.02 * wbc.idyn.weight
 
 
 def leaning_reference(robot: RobotModel, dt: float, roll: float) -> Reference:

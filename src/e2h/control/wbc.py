@@ -92,6 +92,7 @@ class WholeBodyController:
         self._mass = np.zeros((self.nv, self.nv))
         self._jac_com = np.zeros((3, self.nv))
         self._track: tuple[Reference, _Track] | None = None     # the last reference's
+        self.contact_force = np.zeros(3)    # N, world: the last solution's total foot force
 
     # --- the reference ----------------------------------------------------------------------
     def track(self, ref: Reference) -> _Track:
@@ -202,6 +203,8 @@ class WholeBodyController:
         solution = lsq_linear(np.vstack(rows), np.concatenate(rhs),
                               bounds=(lower, np.full(nv + n_lam, np.inf)), method="bvls").x
         qacc, lam = solution[:nv], solution[nv:]
+        self.contact_force = (lam.reshape(-1, len(self.edges)) @ self.edges).sum(axis=0) \
+            * idyn.weight if n_lam else np.zeros(3)
         return mass[jd] @ qacc + h[jd] - cols[jd] @ lam
 
     def action(self, env: Any) -> np.ndarray:
