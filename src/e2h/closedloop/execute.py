@@ -129,7 +129,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                        judge, robot_kinematics, out_dir: Path, rollouts: int, seed: int,
                        robot_name: str, stance: StanceReturn,
                        execute: Callable[[Any, int], tuple] | None = None,
-                       executor: str = "optimiser") -> list[dict[str, Any]]:
+                       executor: str | None = None) -> list[dict[str, Any]]:
     """Execute every clip of every keyword ``rollouts`` times, then the way back to the stance
     from where the robot stands (unless it fell), by the same controller; one row per
     execution.
@@ -144,7 +144,9 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
         stance: the way back to the stance, executed and timed.
         execute: (reference, seed) → (qpos, fell): when given, this controller (the trajectory
             optimiser, the whole-body controller) executes every clip (and the way back)
-            instead of a policy; ``executor`` names it in the ``policy`` column.
+            instead of a policy.
+        executor: the name of what ran in the policies' place (the ``policy`` column); None:
+            the policy's name.
     """
     rows = []
     for k_index, (keyword, paths) in enumerate(sorted(clips.items())):
@@ -174,7 +176,7 @@ def measure_executions(clips: Mapping[str, Sequence[Path]], policies: Mapping[st
                     save_executed(path, qpos, 1.0 / env.dt, keyword, ref.name, robot_name, fell)
                     rows.append({
                         "controller": "policy", "keyword": keyword, "clip": ref.name, "rollout": r,
-                        "policy": executor if execute is not None else policy_of[keyword],
+                        "policy": executor or policy_of[keyword],
                         "policy_trained_on_keyword": bool(trained_on[keyword]),
                         "fell": bool(fell), "executed_s": (len(qpos) - 1) * env.dt,
                         "clip_s": ref.duration, "file": path.name}
@@ -301,11 +303,7 @@ def execute_motions(clips: Sequence[Path], policy_dirs: Mapping[str, Path], rele
         robot_kinematics=kinematics, out_dir=out_dir, rollouts=int(rollouts),
         seed=derive_seed(seed, 23), robot_name=spec.name,
         stance=StanceReturn(sim, dt, return_stance, make_env),
-        execute=executor, executor=controller)
-    if controller == "open_loop":            # the replay ran in every policy's place
-        for row in rows:
-            if row["controller"] == "policy":
-                row["policy"] = "open_loop"
+        execute=executor, executor=None if controller == "policy" else controller)
     execute_s = time.perf_counter() - start
     generator = MotionGenerator.load(tokenizer_path, lm_path)
     latency = generation_latency(generator, sorted(by_keyword), int(seed), generate_options)
