@@ -61,9 +61,7 @@ def feedforward_actions(robot: RobotModel, ref: Reference, settings: ControlSett
     the next frame the env's residual is taken around."""
     idyn = InverseDynamics(robot)
     check = check_trajectory(idyn, ref.qpos, 1.0 / ref.dt, ref.contacts, settings.physics_check)
-    model = robot.model
-    kp = model.actuator_gainprm[robot.actuator_ids, 0]
-    kv = -model.actuator_biasprm[robot.actuator_ids, 2]
+    kp, kv = robot.servo_gains()
     q = ref.qpos[:, robot.joint_qpos]
     qd = check.qvel[:, robot.joint_dof]
     nxt = np.concatenate([q[1:], q[-1:]])

@@ -55,6 +55,11 @@ from e2h.robot.dynamics import InverseDynamics, trajectory_derivatives
 from e2h.robot.model import RobotModel
 
 
+def critically_damped(gain: float) -> tuple[float, float]:
+    """(k_p, k_d) of a critically damped PD law with stiffness ``gain`` (1/s²)."""
+    return float(gain), 2.0 * math.sqrt(float(gain))
+
+
 def leg_joints(robot: RobotModel) -> list[np.ndarray]:
     """Per side (``SIDES`` order), the indices (into the actuated joints) of the joints on the
     chain from the root to that foot (the chains :class:`~e2h.control.leg_ik.LegIK` moves)."""
@@ -82,13 +87,10 @@ class WholeBodyController:
         self.cfg: WbcSettings = settings.wbc
         self.check = settings.physics_check
         self.idyn = InverseDynamics(robot)
-        model = self.idyn.model
-        act = robot.actuator_ids
-        self.kp = model.actuator_gainprm[act, 0].copy()
-        self.kv = -model.actuator_biasprm[act, 2].copy()
+        self.kp, self.kv = robot.servo_gains()
         self.edges = cone_edges(float(settings.physics_check.friction))
         self.legs = leg_joints(robot)
-        self.nv = model.nv
+        self.nv = self.idyn.model.nv
         self._mass = np.zeros((self.nv, self.nv))
         self._jac_com = np.zeros((3, self.nv))
         self._track: tuple[Reference, _Track] | None = None     # the last reference's
@@ -121,14 +123,14 @@ class WholeBodyController:
         r = self.robot
         acc = track.qacc[t].copy()
         ref_q, ref_v = ref.qpos[t], track.qvel[t]
-        kp, kd = float(c.root_position_gain), 2.0 * math.sqrt(float(c.root_position_gain))
+        kp, kd = critically_damped(c.root_position_gain)
         acc[0:3] += kp * (ref_q[0:3] - qpos[0:3]) + kd * (ref_v[0:3] - qvel[0:3])
         err = np.zeros(3)
         mujoco.mju_subQuat(err, ref_q[3:7], qpos[3:7])            # root frame, as qvel[3:6]
-        kp, kd = float(c.root_orientation_gain), 2.0 * math.sqrt(float(c.root_orientation_gain))
+        kp, kd = critically_damped(c.root_orientation_gain)
         acc[3:6] += kp * err + kd * (ref_v[3:6] - qvel[3:6])
         jq, jd = r.joint_qpos, r.joint_dof
-        kp, kd = float(c.joint_gain), 2.0 * math.sqrt(float(c.joint_gain))
+        kp, kd = critically_damped(c.joint_gain)
         acc[jd] += kp * (ref_q[jq] - qpos[jq]) + kd * (ref_v[jd] - qvel[jd])
         return acc
 
@@ -166,11 +168,11 @@ class WholeBodyController:
             j_feet = jac.reshape(-1, nv)
             add(float(c.contact_weight), j_feet, -float(c.contact_damping) * (j_feet @ qvel))
         landing = [s for s in range(2) if ref_stance[s] and not on_floor[s]]
-        kl = float(c.landing_gain)
+        kl, dl = critically_damped(c.landing_gain)
         for s in landing:
             jz = soles.jacobians[s][:, 2, :]
             z = soles.corners[s][:, 2]
-            add(float(c.landing_weight), jz, -kl * z - 2.0 * math.sqrt(kl) * (jz @ qvel))
+            add(float(c.landing_weight), jz, -kl * z - dl * (jz @ qvel))
         support = [s for s in range(2) if on_floor[s] or ref_stance[s]]
         mujoco.mj_jacSubtreeCom(idyn.model, idyn.data, self._jac_com, r.root_body)
         com = idyn.data.subtree_com[r.root_body]
@@ -182,9 +184,9 @@ class WholeBodyController:
             if np.linalg.norm(inside - target[0:2]) > 1e-9:
                 target_vel[0:2] = 0.0
             target[0:2] = inside
-        kc = float(c.com_gain)
+        kc, dc = critically_damped(c.com_gain)
         add(float(c.com_weight), self._jac_com,
-            kc * (target - com) + 2.0 * math.sqrt(kc) * (target_vel - com_vel))
+            kc * (target - com) + dc * (target_vel - com_vel))
         task = np.r_[np.full(3, float(c.root_position_weight)),
                      np.full(3, float(c.root_orientation_weight)),
                      np.full(nv - 6, float(c.joint_weight))]

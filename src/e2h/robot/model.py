@@ -119,6 +119,13 @@ class RobotModel:
     def sim_dt(self) -> float:
         return float(self.model.opt.timestep)
 
+    def servo_gains(self) -> tuple[np.ndarray, np.ndarray]:
+        """(k_p, k_v) (n,) of the position servos in joint order (force = k_p (target − q) −
+        k_v q̇): the servo target that makes a joint torque τ is ``q + (τ + k_v q̇) / k_p``."""
+        act = self.actuator_ids
+        return (self.model.actuator_gainprm[act, 0].copy(),
+                -self.model.actuator_biasprm[act, 2].copy())
+
     def default_qpos(self) -> np.ndarray:
         """qpos (nq,) of the nominal stand: the model's qpos0 with ``spec.default_pose``."""
         qpos = self.model.qpos0.copy()
