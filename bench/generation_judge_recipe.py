@@ -6,6 +6,9 @@ bench/generation_table.py or the workflow):
     .venv/bin/python bench/generation_judge_recipe.py --workdir W --config-json '{...}' \\
         --variants '[{}, {"augment_copies": 3}]'
 
+A variant's keys that are not ``motion.judge`` keys set the fixed fields of
+``e2h.motion.judge.model.JudgeTraining`` (e.g. ``arm_rotation_deg``).
+
 The training clips of the configuration (synthetic training variations + the library's
 training split, exactly what `e2h motion training-set` writes) are split once more: the
 recorded clips of ``--inner-styles`` styles (default: 3 of the training styles other than
@@ -13,6 +16,11 @@ recorded clips of ``--inner-styles`` styles (default: 3 of the training styles o
 overrides; ``judge_synthetic: fill`` also drops the synthetic training clips of keywords with
 recorded ones) trains on the rest and is scored on them (top-1 per keyword). The held-out
 evaluation clips of the configuration are never loaded. One torch thread.
+
+``--unrecorded K ...`` asks how the judge meets recorded motion of a keyword it knows only from
+the synthetic generator (as the held-out CMU jumping, squatting and turning clips are): the
+recorded training clips of those keywords are dropped (their synthetic ones stay), and their
+inner validation clips are scored apart from the others'.
 """
 
 from __future__ import annotations
@@ -50,6 +58,8 @@ def main() -> None:
     parser.add_argument("--workdir", type=Path, required=True)
     parser.add_argument("--inner-styles", nargs="*", default=None)
     parser.add_argument("--variants", default="[{}]", help="JSON list of motion.judge overrides")
+    parser.add_argument("--unrecorded", nargs="*", default=[],
+                        help="keywords whose recorded training clips are dropped")
     args = parser.parse_args()
     os.chdir(args.workdir)
     torch.set_num_threads(1)
@@ -76,9 +86,12 @@ def main() -> None:
     inner = set(args.inner_styles or np.random.default_rng(seed).choice(styles, 3,
                                                                           replace=False))
     val = [c for c in clips if c.recorded and style_of(c.name) in inner]
-    train = [c for c in clips if not (c.recorded and style_of(c.name) in inner)]
+    unrecorded = set(args.unrecorded)
+    train = [c for c in clips if not (c.recorded and (style_of(c.name) in inner
+                                                      or c.keyword in unrecorded))]
     print(f"inner validation styles {sorted(inner)}: {len(val)} recorded clips; "
-          f"training on {len(train)} clips ({sum(c.recorded for c in train)} recorded)")
+          f"training on {len(train)} clips ({sum(c.recorded for c in train)} recorded); "
+          f"known only from the synthetic generator: {sorted(unrecorded)}")
     names = judge_joint_names(tuple(robot_spec_from_config(config).keypoints))
     idx = [JOINT_INDEX[n] for n in names]
     words = training_keywords(generation_keywords(config), clips)
@@ -87,24 +100,36 @@ def main() -> None:
     for variant in json.loads(args.variants):
         variant = dict(variant)
         synthetic = variant.pop("judge_synthetic", "all")
+        fixed = {k: variant.pop(k) for k in list(variant) if k not in base.__dict__}
         settings = JudgeSettings(**(base.__dict__ | variant))
         mine = generator_clips(train, synthetic)
         data = [(c.joints[:, idx], c.keyword) for c in mine]
         n_features = judge_features(data[0][0][:3], names).shape[1]
         sizes = JudgeSizes.from_settings(settings, n_features, len(words))
         start = time.process_time()
-        judge, _ = train_judge(data, names, words, sizes, JudgeTraining.from_settings(settings),
-                               seed)
+        judge, _ = train_judge(data, names, words, sizes,
+                               JudgeTraining.from_settings(settings, **fixed), seed)
         cpu = time.process_time() - start
         hits: dict[str, list[bool]] = {}
+        mistakes: dict[str, list[str]] = {}
         for c in val:
             _, probs = judge.judge(c.joints[:, idx])
-            hits.setdefault(c.keyword, []).append(words[int(np.argmax(probs))] == c.keyword)
-        top1 = float(np.mean([h for v in hits.values() for h in v]))
+            predicted = words[int(np.argmax(probs))]
+            hits.setdefault(c.keyword, []).append(predicted == c.keyword)
+            if predicted != c.keyword:
+                mistakes.setdefault(c.keyword, []).append(predicted)
         per = {k: float(np.mean(v)) for k, v in sorted(hits.items())}
-        rows.append((json.dumps(variant | {"judge_synthetic": synthetic}), top1, per, cpu))
-        print(f"{rows[-1][0]}\ttop-1 {top1:.3f}\t{cpu:.0f} s CPU\t"
-              + " ".join(f"{k}:{v:.2f}" for k, v in per.items()), flush=True)
+        apart = {"recorded-trained": [h for k, v in hits.items() if k not in unrecorded
+                                      for h in v],
+                 "synthetic-only": [h for k, v in hits.items() if k in unrecorded for h in v]}
+        top1 = {name: float(np.mean(v)) for name, v in apart.items() if v}
+        rows.append((json.dumps(variant | fixed | {"judge_synthetic": synthetic}), top1, per,
+                     cpu))
+        print(f"{rows[-1][0]}\t{cpu:.0f} s CPU\t"
+              + " ".join(f"{name} top-1 {v:.3f} ({len(apart[name])})" for name, v in top1.items())
+              + "\t" + " ".join(f"{k}:{v:.2f}" for k, v in per.items())
+              + "\tmistakes " + json.dumps({k: sorted(v) for k, v in mistakes.items()}),
+              flush=True)
 
 
 if __name__ == "__main__":
