@@ -20,7 +20,9 @@ evaluation clips of the configuration are never loaded. One torch thread.
 ``--unrecorded K ...`` asks how the judge meets recorded motion of a keyword it knows only from
 the synthetic generator (as the held-out CMU jumping, squatting and turning clips are): the
 recorded training clips of those keywords are dropped (their synthetic ones stay), and their
-inner validation clips are scored apart from the others'.
+inner validation clips are scored apart from the others'. ``--mirrored`` scores the left-right
+mirror images of the inner validation clips instead (a wave with the other hand, a kick with
+the other leg: a judge that depends on the side fails them).
 """
 
 from __future__ import annotations
@@ -41,6 +43,7 @@ from e2h.formats.motion_clip import load_clip  # noqa: E402
 from e2h.formats.skeleton import JOINT_INDEX  # noqa: E402
 from e2h.motion.dataset import generator_clips, training_keywords  # noqa: E402
 from e2h.motion.generate.training_set import training_clips  # noqa: E402
+from e2h.motion.judge.augment import mirror_points  # noqa: E402
 from e2h.motion.judge.features import judge_features, judge_joint_names  # noqa: E402
 from e2h.motion.judge.model import JudgeSizes, JudgeTraining  # noqa: E402
 from e2h.motion.judge.training import train_judge  # noqa: E402
@@ -60,6 +63,8 @@ def main() -> None:
     parser.add_argument("--variants", default="[{}]", help="JSON list of motion.judge overrides")
     parser.add_argument("--unrecorded", nargs="*", default=[],
                         help="keywords whose recorded training clips are dropped")
+    parser.add_argument("--mirrored", action="store_true",
+                        help="score the mirror images of the inner validation clips")
     args = parser.parse_args()
     os.chdir(args.workdir)
     torch.set_num_threads(1)
@@ -94,6 +99,8 @@ def main() -> None:
           f"known only from the synthetic generator: {sorted(unrecorded)}")
     names = judge_joint_names(tuple(robot_spec_from_config(config).keypoints))
     idx = [JOINT_INDEX[n] for n in names]
+    val_points = [(mirror_points(c.joints[:, idx], names) if args.mirrored else c.joints[:, idx],
+                   c.keyword) for c in val]
     words = training_keywords(generation_keywords(config), clips)
     base = from_config(JudgeSettings, config)
     rows = []
@@ -112,12 +119,12 @@ def main() -> None:
         cpu = time.process_time() - start
         hits: dict[str, list[bool]] = {}
         mistakes: dict[str, list[str]] = {}
-        for c in val:
-            _, probs = judge.judge(c.joints[:, idx])
+        for points, keyword in val_points:
+            _, probs = judge.judge(points)
             predicted = words[int(np.argmax(probs))]
-            hits.setdefault(c.keyword, []).append(predicted == c.keyword)
-            if predicted != c.keyword:
-                mistakes.setdefault(c.keyword, []).append(predicted)
+            hits.setdefault(keyword, []).append(predicted == keyword)
+            if predicted != keyword:
+                mistakes.setdefault(keyword, []).append(predicted)
         per = {k: float(np.mean(v)) for k, v in sorted(hits.items())}
         apart = {"recorded-trained": [h for k, v in hits.items() if k not in unrecorded
                                       for h in v],

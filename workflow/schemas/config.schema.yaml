@@ -747,6 +747,7 @@ properties:
           batch_size: {description: Crops per step., type: integer, minimum: 1, maximum: 4096, default: 32}
           lr: {description: AdamW learning rate (cosine decay)., type: number, exclusiveMinimum: 0, maximum: 1, default: 2.0e-3}
           augment_copies: {description: 'Augmented copies of each training clip (travel speed x0.7-4, path curvature +-0.8 rad/s, torso shape; e2h.motion.judge.augment.augment_points); 0 = off.', type: integer, minimum: 0, maximum: 50, default: 0}
+          mirror: {description: 'Also train on the left-right mirror image of every training clip and augmented copy (a kick with the other leg, a wave with the other hand; e2h.motion.judge.augment.mirror_points).', type: boolean, default: false}
       generate:
         description: Sampling of generated clips (results/motion/generated/{keyword}_{k}.npz).
         type: object

@@ -89,7 +89,8 @@ class LMSettings:
 @section("motion.judge")
 @dataclass(frozen=True, kw_only=True)
 class JudgeSettings:
-    """The motion judge: sizes, optimisation, augmented copies per training clip."""
+    """The motion judge: sizes, optimisation, augmented and mirrored copies per training
+    clip."""
 
     width: int = 96
     embed_dim: int = 32
@@ -98,6 +99,7 @@ class JudgeSettings:
     batch_size: int = 32
     lr: float = 2e-3
     augment_copies: int = 0
+    mirror: bool = False
 
 
 @section("motion.generate")

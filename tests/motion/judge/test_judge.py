@@ -14,6 +14,7 @@ from e2h.motion.judge import (
     augment_points,
     judge_features,
     judge_joint_names,
+    mirror_points,
     train_judge,
 )
 from e2h.motion.settings import JudgeSettings
@@ -71,3 +72,21 @@ def test_judge_augmentation_keeps_the_legs_and_changes_travel():
                                    np.linalg.norm(thigh_b, axis=1), atol=1e-9)
         np.testing.assert_allclose(thigh_a[:, 2], thigh_b[:, 2], atol=1e-9)
     assert np.isfinite(turned).all() and not np.allclose(turned, points)
+
+
+def test_mirror_swaps_the_sides_and_keeps_the_features_of_symmetric_parts():
+    names = judge_joint_names(tuple(TIENKUNG_KEYPOINTS))
+    idx = {n: i for i, n in enumerate(names)}
+    points = _clip_joints("waving", duration_s=1.0)[:, [JOINT_INDEX[n] for n in names]]
+    mirrored = mirror_points(points, names)
+    np.testing.assert_allclose(mirrored[:, idx["left_wrist"], 1],
+                               -points[:, idx["right_wrist"], 1], atol=1e-12)
+    np.testing.assert_allclose(mirrored[:, idx["pelvis"], [0, 2]],
+                               points[:, idx["pelvis"], [0, 2]], atol=1e-12)
+    np.testing.assert_allclose(mirror_points(mirrored, names), points, atol=1e-12)
+    # the feet's heights (the last judge features) swap sides, so their sum is kept
+    n_feet = sum(n.endswith(("_ankle", "_foot")) for n in names)
+    feats, mirror_feats = judge_features(points, names), judge_features(mirrored, names)
+    assert not np.allclose(feats, mirror_feats)
+    np.testing.assert_allclose(mirror_feats[:, -n_feet:].sum(1), feats[:, -n_feet:].sum(1),
+                               atol=1e-9)

@@ -1,6 +1,7 @@
 """Training the judge: on library clips only (never on generated ones), with random crops and
 speed changes, and, with ``augment_copies`` > 0, on changed copies of them
-(:func:`~e2h.motion.judge.augment.augment_points`)."""
+(:func:`~e2h.motion.judge.augment.augment_points`); with ``mirror``, on the left-right mirror
+images of all of those too (:func:`~e2h.motion.judge.augment.mirror_points`)."""
 
 from __future__ import annotations
 
@@ -22,7 +23,7 @@ from e2h.motion.dataset import (
     load_training_set,
     training_keywords,
 )
-from e2h.motion.judge.augment import augment_points
+from e2h.motion.judge.augment import augment_points, mirror_points
 from e2h.motion.judge.features import judge_features, judge_joint_names
 from e2h.motion.judge.model import Judge, JudgeSizes, JudgeTraining, MotionJudge
 from e2h.motion.models import Progress, TrainedModel, progress_logger, save_torch
@@ -45,7 +46,8 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
                 progress: Progress | None = None) -> tuple[Judge, dict[str, list[float]]]:
     """Train on (keypoints (T, J, 3), keyword) library clips; returns the judge and its history.
 
-    Each batch draws a keyword uniformly, then one of its clips (or augmented copies). The
+    Each batch draws a keyword uniformly, then one of its clips (or augmented or mirrored
+    copies). The
     keyword prototypes are the mean embeddings of the (uncropped) training clips.
     """
     torch.manual_seed(seed)
@@ -55,6 +57,8 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     if training.augment_copies > 0:
         clips = list(clips) + [(augment_points(p, names, rng, training), k)
                                for _ in range(training.augment_copies) for p, k in clips[:n_clips]]
+    if training.mirror:
+        clips = list(clips) + [(mirror_points(p, names), k) for p, k in clips]
     feats = [judge_features(p, names) for p, _ in clips]
     labels = np.array([keyword_index[k] for _, k in clips])
     stacked = np.concatenate(feats)
