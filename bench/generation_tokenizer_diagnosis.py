@@ -17,7 +17,9 @@ With ``--results DIR`` (a finished run's results folder, e.g. of a mixed motion-
 it trains on that run's training set as ``train-motion-tokenizer`` does (its generator clips,
 keyword-balanced batches) and measures the clips ``evaluate-motion-generation`` holds out
 there. It also prints the training reconstruction loss, the codebook perplexity and the
-dead-code resets per step at every tenth of training (a collapse shows as a rising loss).
+dead-code resets per step at every tenth of training (a collapse shows as a rising loss), and
+the root-relative error of recorded and synthetic clips apart, on the held-out clips and on
+the training clips (how well the tokenizer fits each kind, against how well it generalises).
 """
 
 from __future__ import annotations
@@ -77,15 +79,24 @@ def held_out_library(config: dict) -> list[tuple[np.ndarray, str]]:
     return out
 
 
-def run_clips(results: Path, features: FeaturesSettings, seed: int
-              ) -> tuple[list, list[tuple[np.ndarray, str]]]:
-    """(the training clips, the held-out (joints, keyword) pairs) of a finished run."""
+def run_clips(results: Path, features: FeaturesSettings, seed: int) -> tuple[list, list]:
+    """(the training clips, the held-out clips) of a finished run."""
     train = generator_clips(load_training_set(results / "motion/model/training_clips.npz"),
                             features.generator_synthetic)
     library = sorted((results / "motion/library").glob("*.npz"))
     _, held = split_library(library, features.library_train_fraction, seed)
-    clips = [library_clip(p) for p in held]
-    return train, [(c.joints, c.keyword) for c in clips]
+    return train, [library_clip(p) for p in held]
+
+
+def root_relative_by_origin(model, norm: Normalizer, clips: list) -> dict[str, list]:
+    """Root-relative MPJPE (cm, mean) and clip count of the VQ round trip, recorded vs
+    synthetic clips."""
+    errors: dict[str, list[float]] = {}
+    for clip in clips:
+        ref, rec = reconstruct(model, norm, clip.joints)
+        errors.setdefault("recorded" if clip.recorded else "synthetic", []).append(
+            100 * mpjpe(ref, rec, root_relative=True))
+    return {k: [round(float(np.mean(v)), 2), len(v)] for k, v in sorted(errors.items())}
 
 
 def deciles(series: list[float], digits: int) -> list[float]:
@@ -105,7 +116,8 @@ def main() -> None:
     config = load_config(overrides=deep_merge({"preset": "default"}, json.loads(args.overrides)))
     features = from_config(FeaturesSettings, config)
     if args.results:
-        train, held = run_clips(args.results, features, int(config["seed"]))
+        train, held_clips = run_clips(args.results, features, int(config["seed"]))
+        held = [(c.joints, c.keyword) for c in held_clips]
     else:
         train = synthetic_training_clips(generation_keywords(config),
                                          features.train_variations_per_keyword,
@@ -171,6 +183,10 @@ def main() -> None:
     print("worst keywords (cm):", ", ".join(f"{k} {v}" for v, k in worst))
     print("MPJPE by third of the clip (cm):", np.round(100 * thirds, 1).tolist(),
           "root xy error:", np.round(100 * root_thirds, 1).tolist())
+    if args.results:   # fit (training clips) against generalisation (held-out), per origin
+        print("root-relative MPJPE (cm, clips) held out:",
+              root_relative_by_origin(model, norm, held_clips), "training:",
+              root_relative_by_origin(model, norm, train))
 
 
 if __name__ == "__main__":
