@@ -10,8 +10,9 @@ trains nothing), then, on the 48 clips of the default preset's synthetic library
 keyword, never trained on), prints the MPJPE (cm) of the VQ round trip: global (root
 integrated from the decoded root channels, as ``evaluate-motion-generation``), root-relative,
 with the reference's four root channels put back (what is left without root drift), and
-without quantisation (encoder → decoder); the codes used and the training perplexity; the
-worst keywords; and the error by third of the clip (drift grows with time).
+without quantisation (encoder → decoder; global, as the first number, so it compares with
+that one: the decoder then meets latents it never saw in training); the codes used and the
+training perplexity; the worst keywords; and the error by third of the clip (drift grows with time).
 
 With ``--results DIR`` (a finished run's results folder, e.g. of a mixed motion-capture library)
 it trains on that run's training set as ``train-motion-tokenizer`` does (its generator clips,
@@ -176,8 +177,8 @@ def main() -> None:
     cm = {k: round(100 * float(np.mean(v)), 2) for k, v in errors.items()}
     print(f"held-out MPJPE (cm), {len(held)} clips: global {cm['global']}, root-relative "
           f"{cm['root_rel']}, with the true root channels {cm['true_root']}, without "
-          f"quantisation {cm['no_vq']}; codes used {len(used)}/{sizes.n_codes}; training "
-          f"perplexity {history['perplexity'][-1]:.1f}")
+          f"quantisation (global, decoded root) {cm['no_vq']}; codes used "
+          f"{len(used)}/{sizes.n_codes}; training perplexity {history['perplexity'][-1]:.1f}")
     worst = sorted(((round(float(np.mean(v)), 1), k) for k, v in per_keyword.items()),
                    reverse=True)[:6]
     print("worst keywords (cm):", ", ".join(f"{k} {v}" for v, k in worst))
