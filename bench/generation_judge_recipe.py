@@ -103,7 +103,6 @@ def main() -> None:
                    c.keyword) for c in val]
     words = training_keywords(generation_keywords(config), clips)
     base = from_config(JudgeSettings, config)
-    rows = []
     for variant in json.loads(args.variants):
         variant = dict(variant)
         synthetic = variant.pop("judge_synthetic", "all")
@@ -130,9 +129,8 @@ def main() -> None:
                                       for h in v],
                  "synthetic-only": [h for k, v in hits.items() if k in unrecorded for h in v]}
         top1 = {name: float(np.mean(v)) for name, v in apart.items() if v}
-        rows.append((json.dumps(variant | fixed | {"judge_synthetic": synthetic}), top1, per,
-                     cpu))
-        print(f"{rows[-1][0]}\t{cpu:.0f} s CPU\t"
+        label = json.dumps(variant | fixed | {"judge_synthetic": synthetic})
+        print(f"{label}\t{cpu:.0f} s CPU\t"
               + " ".join(f"{name} top-1 {v:.3f} ({len(apart[name])})" for name, v in top1.items())
               + "\t" + " ".join(f"{k}:{v:.2f}" for k, v in per.items())
               + "\tmistakes " + json.dumps({k: sorted(v) for k, v in mistakes.items()}),

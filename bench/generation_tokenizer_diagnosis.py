@@ -89,15 +89,12 @@ def run_clips(results: Path, features: FeaturesSettings, seed: int) -> tuple[lis
     return train, [library_clip(p) for p in held]
 
 
-def root_relative_by_origin(model, norm: Normalizer, clips: list) -> dict[str, list]:
-    """Root-relative MPJPE (cm, mean) and clip count of the VQ round trip, recorded vs
-    synthetic clips."""
-    errors: dict[str, list[float]] = {}
-    for clip in clips:
-        ref, rec = reconstruct(model, norm, clip.joints)
-        errors.setdefault("recorded" if clip.recorded else "synthetic", []).append(
-            100 * mpjpe(ref, rec, root_relative=True))
-    return {k: [round(float(np.mean(v)), 2), len(v)] for k, v in sorted(errors.items())}
+def mean_by_origin(errors_cm: list[float], clips: list) -> dict[str, list]:
+    """Mean (cm) and count of per-clip errors, recorded vs synthetic clips."""
+    groups: dict[str, list[float]] = {}
+    for error, clip in zip(errors_cm, clips, strict=True):
+        groups.setdefault("recorded" if clip.recorded else "synthetic", []).append(error)
+    return {k: [round(float(np.mean(v)), 2), len(v)] for k, v in sorted(groups.items())}
 
 
 def deciles(series: list[float], digits: int) -> list[float]:
@@ -185,9 +182,11 @@ def main() -> None:
     print("MPJPE by third of the clip (cm):", np.round(100 * thirds, 1).tolist(),
           "root xy error:", np.round(100 * root_thirds, 1).tolist())
     if args.results:   # fit (training clips) against generalisation (held-out), per origin
+        train_cm = [100 * mpjpe(*reconstruct(model, norm, c.joints), root_relative=True)
+                    for c in train]
         print("root-relative MPJPE (cm, clips) held out:",
-              root_relative_by_origin(model, norm, held_clips), "training:",
-              root_relative_by_origin(model, norm, train))
+              mean_by_origin([100 * e for e in errors["root_rel"]], held_clips), "training:",
+              mean_by_origin(train_cm, train))
 
 
 if __name__ == "__main__":

@@ -47,8 +47,7 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     """Train on (keypoints (T, J, 3), keyword) library clips; returns the judge and its history.
 
     Each batch draws a keyword uniformly, then one of its clips (or augmented or mirrored
-    copies). The
-    keyword prototypes are the mean embeddings of the (uncropped) training clips.
+    copies). The keyword prototypes are the mean embeddings of the (uncropped) training clips.
     """
     torch.manual_seed(seed)
     rng = np.random.default_rng(seed)
