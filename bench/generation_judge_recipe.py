@@ -37,9 +37,9 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from inner_split import inner_split, training_styles  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
-from e2h.formats.motion_clip import load_clip  # noqa: E402
 from e2h.formats.skeleton import JOINT_INDEX  # noqa: E402
 from e2h.motion.dataset import generator_clips, training_keywords  # noqa: E402
 from e2h.motion.generate.training_set import training_clips  # noqa: E402
@@ -74,26 +74,12 @@ def main() -> None:
     seed = int(config["seed"])
     library = [paths.motion_library_clip(c) for c in sorted(motion_clips(
         config, paths.synth_motion_dir))]
-    style = {}
-    for path in library:
-        clip = load_clip(path)
-        if clip.provenance.get("split") == "train":
-            style[clip.name] = clip.provenance.get("style", "")
     features = from_config(FeaturesSettings, config)
     clips = training_clips(generation_keywords(config), library, features,
                            float(config["motion"]["synth"]["duration_s"]), seed)
-
-    def style_of(name: str) -> str:
-        base = name.rsplit("_s", 1)[0] if name not in style else name
-        return style.get(base, "")
-
-    styles = sorted({style_of(c.name) for c in clips if c.recorded} - {"", "normal"})
-    inner = set(args.inner_styles or np.random.default_rng(seed).choice(styles, 3,
-                                                                          replace=False))
-    val = [c for c in clips if c.recorded and style_of(c.name) in inner]
     unrecorded = set(args.unrecorded)
-    train = [c for c in clips if not (c.recorded and (style_of(c.name) in inner
-                                                      or c.keyword in unrecorded))]
+    train, val, inner = inner_split(clips, training_styles(library), seed, args.inner_styles,
+                                    unrecorded)
     print(f"inner validation styles {sorted(inner)}: {len(val)} recorded clips; "
           f"training on {len(train)} clips ({sum(c.recorded for c in train)} recorded); "
           f"known only from the synthetic generator: {sorted(unrecorded)}")

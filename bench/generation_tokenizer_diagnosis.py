@@ -17,7 +17,9 @@ training perplexity; the worst keywords; and the error by third of the clip (dri
 With ``--results DIR`` (a finished run's results folder, e.g. of a mixed motion-capture library)
 it trains on that run's training set as ``train-motion-tokenizer`` does (its generator clips,
 keyword-balanced batches) and measures the clips ``evaluate-motion-generation`` holds out
-there. It also prints the training reconstruction loss, the codebook perplexity and the
+there; with ``--inner-styles`` too, it holds the recorded training clips of a few styles out once
+more and measures those with the held-out synthetic clips (a choice made on training data
+only). It also prints the training reconstruction loss, the codebook perplexity and the
 dead-code resets per step at every tenth of training (a collapse shows as a rising loss), and
 the root-relative error of recorded and synthetic clips apart, on the held-out clips and on
 the training clips (how well the tokenizer fits each kind, against how well it generalises).
@@ -35,6 +37,7 @@ os.environ.setdefault("OMP_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import torch  # noqa: E402
+from inner_split import inner_split, training_styles  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.formats.skeleton import forward_kinematics  # noqa: E402
@@ -109,12 +112,23 @@ def main() -> None:
     parser.add_argument("--save", help="save the tokenizer (+ normaliser) here")
     parser.add_argument("--results", type=Path,
                         help="a finished run's results folder: its training set and held-out clips")
+    parser.add_argument("--inner-styles", nargs="*", default=None,
+                        help="with --results: hold out the recorded training clips of these "
+                             "styles (none named: 3 drawn by the seed) and measure them with "
+                             "the held-out synthetic clips instead of the held-out recorded ones")
     args = parser.parse_args()
     torch.set_num_threads(1)
     config = load_config(overrides=deep_merge({"preset": "default"}, json.loads(args.overrides)))
     features = from_config(FeaturesSettings, config)
     if args.results:
         train, held_clips = run_clips(args.results, features, int(config["seed"]))
+        if args.inner_styles is not None:
+            styles = training_styles(sorted((args.results / "motion/library").glob("*.npz")))
+            train, inner_clips, inner = inner_split(train, styles, int(config["seed"]),
+                                                    args.inner_styles)
+            held_clips = inner_clips + [c for c in held_clips if not c.recorded]
+            print(f"inner validation styles {sorted(inner)}: {len(inner_clips)} recorded "
+                  f"training clips held out; training on {len(train)}")
         held = [(c.joints, c.keyword) for c in held_clips]
     else:
         train = synthetic_training_clips(generation_keywords(config),

@@ -68,6 +68,7 @@ class TokenizerSettings:
     root_weight: float = 1.0
     rotation_weight: float = 1.0
     position_weight: float = 0.0
+    sampling_power: float = 0.0
 
 
 @section("motion.lm")

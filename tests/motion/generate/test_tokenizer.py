@@ -67,3 +67,30 @@ def test_dead_code_resets_are_counted_and_fresh_codes_come_from_the_batch():
 def test_tokenizer_history_records_dead_code_resets(models):
     resets = models["history"]["dead_code_resets"]
     assert len(resets) == len(models["history"]["loss"]) and min(resets) >= 0
+
+
+def test_sampling_power_draws_keywords_by_their_frames():
+    """Power 0 draws every keyword equally often (and keeps the old random stream), power 1
+    in proportion to its training frames: a keyword with 9× the frames gets 9× the windows."""
+    from e2h.motion.generate.tokenizer_training import _windows, keyword_probabilities
+
+    long_clip, short_clip = np.full((900, 1), 1.0), np.full((100, 1), 2.0)
+    groups = [np.array([0]), np.array([1])]
+    lengths = np.array([900.0, 100.0])
+    np.testing.assert_allclose(keyword_probabilities(groups, lengths, 0.0), [0.5, 0.5])
+    np.testing.assert_allclose(keyword_probabilities(groups, lengths, 1.0), [0.9, 0.1])
+    np.testing.assert_allclose(keyword_probabilities(groups, lengths, 0.5), [0.75, 0.25])
+    shares = {}
+    for power in (0.0, 1.0):
+        windows = _windows([long_clip, short_clip], 8, 4000, np.random.default_rng(0), groups,
+                           power)
+        shares[power] = float((windows[:, 0, 0] == 1.0).mean())
+    assert abs(shares[0.0] - 0.5) < 0.03 and abs(shares[1.0] - 0.9) < 0.02
+    rng_old, rng_new = np.random.default_rng(3), np.random.default_rng(3)
+    which = rng_old.integers(0, 2, 16)   # how keywords were drawn before the option existed
+    picks = [groups[g][rng_old.choice(1, p=[1.0])] for g in which]
+    starts = [rng_old.integers(0, (900 if k == 0 else 100) - 8 + 1) for k in picks]
+    expected = np.stack([[long_clip, short_clip][k][s:s + 8] for k, s in
+                         zip(picks, starts, strict=True)])
+    np.testing.assert_array_equal(
+        _windows([long_clip, short_clip], 8, 16, rng_new, groups, 0.0), expected)

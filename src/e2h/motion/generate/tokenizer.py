@@ -58,6 +58,7 @@ class TokenizerTraining:
     ema_decay: float
     dead_code_threshold: float = 1.0   # EMA usage below this → reset
     position_weight: float             # weight of the joint-position loss (per metre, L1)
+    sampling_power: float = 0.0        # keyword drawn ∝ (its training frames)^power
 
     @classmethod
     def from_settings(cls, settings: TokenizerSettings) -> TokenizerTraining:
@@ -65,7 +66,8 @@ class TokenizerTraining:
                    window=int(settings.window), lr=float(settings.lr),
                    beta=float(settings.beta), vel_weight=float(settings.vel_weight),
                    ema_decay=float(settings.ema_decay),
-                   position_weight=float(settings.position_weight))
+                   position_weight=float(settings.position_weight),
+                   sampling_power=float(settings.sampling_power))
 
 
 class ResBlock(nn.Module):

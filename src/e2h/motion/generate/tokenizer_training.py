@@ -98,16 +98,29 @@ def tokenizer_loss(model: MotionTokenizer, x: torch.Tensor, beta: float, vel_wei
                   "dead_code_resets": float(model.quantizer.last_resets)}
 
 
+def keyword_probabilities(groups: Sequence[np.ndarray], lengths: np.ndarray, power: float
+                          ) -> np.ndarray:
+    """The probability (K,) of drawing each keyword: ∝ (its clips' total frames)^``power``
+    (0: uniform; 1: by frames)."""
+    frames = np.array([lengths[g].sum() for g in groups], dtype=float)
+    weight = frames ** float(power)
+    return weight / weight.sum()
+
+
 def _windows(features: Sequence[np.ndarray], window: int, batch: int,
-             rng: np.random.Generator, groups: Sequence[np.ndarray] | None = None
-             ) -> np.ndarray:
+             rng: np.random.Generator, groups: Sequence[np.ndarray] | None = None,
+             sampling_power: float = 0.0) -> np.ndarray:
     """``batch`` windows of ``window`` frames: a clip drawn by length (within a keyword drawn
-    uniformly, with ``groups``: the clip indices per keyword), then a start uniformly."""
+    with :func:`keyword_probabilities`, with ``groups``: the clip indices per keyword), then a
+    start uniformly."""
     lengths = np.array([len(f) for f in features], dtype=float)
     if groups is None:
         picks = rng.choice(len(features), size=batch, p=lengths / lengths.sum())
     else:
-        which = rng.integers(0, len(groups), batch)
+        # power 0 keeps the draws of earlier versions: same seed, same tokenizer
+        which = (rng.integers(0, len(groups), batch) if sampling_power == 0
+                 else rng.choice(len(groups), size=batch,
+                                 p=keyword_probabilities(groups, lengths, sampling_power)))
         picks = [groups[g][rng.choice(len(groups[g]), p=lengths[groups[g]]
                                       / lengths[groups[g]].sum())] for g in which]
     out = np.empty((batch, window, features[0].shape[1]), dtype=np.float32)
@@ -127,7 +140,8 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
     """Train a tokenizer on normalised feature sequences (each (T_i, F)); ``weights`` (F,)
     weight the features in the loss (normalised to mean 1); ``normalizer`` (the one that
     normalised the features) is needed when ``training.position_weight`` > 0; with
-    ``keywords`` (one per sequence) every batch draws keywords uniformly.
+    ``keywords`` (one per sequence) every window draws a keyword first, uniformly or, with
+    ``training.sampling_power`` > 0, by its frames (:func:`keyword_probabilities`).
 
     Windows are ``training.window`` frames (fewer when every sequence is shorter); sequences
     shorter than the window are left out (a recorded source may have a 20-frame take).
@@ -167,7 +181,8 @@ def train_tokenizer(features: Sequence[np.ndarray], sizes: TokenizerSizes,
     model.train()
     start = time.perf_counter()
     for step in range(training.steps):
-        batch = torch.from_numpy(_windows(features, window, training.batch_size, rng, groups))
+        batch = torch.from_numpy(_windows(features, window, training.batch_size, rng, groups,
+                                         training.sampling_power))
         loss, parts = tokenizer_loss(model, batch, training.beta, training.vel_weight, w,
                                      training.position_weight, mean, std)
         optimiser.zero_grad()
