@@ -21,8 +21,9 @@ there; with ``--inner-styles`` too, it holds the recorded training clips of a fe
 more and measures those with the held-out synthetic clips (a choice made on training data
 only). It also prints the training reconstruction loss, the codebook perplexity and the
 dead-code resets per step at every tenth of training (a collapse shows as a rising loss), and
-the root-relative error of recorded and synthetic clips apart, on the held-out clips and on
-the training clips (how well the tokenizer fits each kind, against how well it generalises).
+the root-relative error of recorded and synthetic clips apart (and of each recorded source), on
+the held-out clips and on the training clips (how well the tokenizer fits each kind, against how
+well it generalises).
 """
 
 from __future__ import annotations
@@ -93,10 +94,13 @@ def run_clips(results: Path, features: FeaturesSettings, seed: int) -> tuple[lis
 
 
 def mean_by_origin(errors_cm: list[float], clips: list) -> dict[str, list]:
-    """Mean (cm) and count of per-clip errors, recorded vs synthetic clips."""
+    """Mean (cm) and count of per-clip errors: recorded vs synthetic clips, and per source
+    (``clip.origin``: a recorded source's name, e.g. bandai and cmu, or synthetic)."""
     groups: dict[str, list[float]] = {}
     for error, clip in zip(errors_cm, clips, strict=True):
         groups.setdefault("recorded" if clip.recorded else "synthetic", []).append(error)
+        if clip.recorded:
+            groups.setdefault(f"recorded {clip.origin}", []).append(error)
     return {k: [round(float(np.mean(v)), 2), len(v)] for k, v in sorted(groups.items())}
 
 
