@@ -568,7 +568,7 @@ properties:
                   - {type: string}
                   - {type: array, items: {type: string}, minItems: 1}
               default: {}
-            convention: {description: BVH joint naming convention (as motion.bvh_convention)., type: string, enum: [auto, cmu, bandai, mixamo], default: auto}
+            convention: {description: BVH joint naming convention (as motion.bvh_convention)., type: string, enum: [auto, cmu, bandai, mixamo, deepmimic], default: auto}
             joint_map:
               description: BVH joint name → SMPL joint name; overrides convention.
               type: [object, "null"]
@@ -627,10 +627,11 @@ properties:
         description: >
           Joint naming convention of the BVH files: auto (chosen per file from its joint names),
           cmu (Hips, LHipJoint, LeftUpLeg, ..., Neck1), bandai (joint_Root, Hips, UpperLeg_L,
-          ...) or mixamo (mixamorig:Hips, mixamorig:LeftUpLeg, ...; any namespace prefix);
-          e2h.motion.conventions. A file matching none stops naming the joints it lacks.
+          ...), mixamo (mixamorig:Hips, mixamorig:LeftUpLeg, ...; any namespace prefix) or
+          deepmimic (root, chest, left_hip, ..., left_toe: DeepMimic motion files converted by
+          tools/deepmimic_to_bvh.py); e2h.motion.conventions. A file matching none stops naming the joints it lacks.
         type: string
-        enum: [auto, cmu, bandai, mixamo]
+        enum: [auto, cmu, bandai, mixamo, deepmimic]
         default: auto
       bvh_joint_map:
         description: BVH joint name → SMPL joint name; overrides bvh_convention; null uses the convention's map.

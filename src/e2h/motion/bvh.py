@@ -304,3 +304,39 @@ def drop_reference_frame(positions: np.ndarray, factor: float = 5.0) -> int:
     steps = np.abs(np.diff(positions, axis=0)).max(axis=(1, 2))
     typical = np.percentile(steps[1:], 99)
     return int(steps[0] > factor * max(typical, 1e-9))
+
+
+def format_bvh(skel: BvhSkeleton, decimals: int = 6) -> str:
+    """The BVH text of a skeleton and its motion: the inverse of :func:`parse_bvh`.
+
+    Joints are written in index order, so every joint's parent must come before it (as
+    :func:`parse_bvh` returns them).
+    """
+    if any(p >= j for j, p in enumerate(skel.parents)) or skel.parents[0] != -1:
+        raise ValueError("joints must come after their parents, the first being the root")
+    children: dict[int, list[int]] = {j: [] for j in range(len(skel.names))}
+    for j, p in enumerate(skel.parents[1:], start=1):
+        children[p].append(j)
+    lines = ["HIERARCHY"]
+
+    def numbers(values: np.ndarray) -> str:
+        return " ".join(f"{v:.{decimals}f}" for v in values)
+
+    def joint(j: int, depth: int) -> None:
+        pad = "  " * depth
+        lines.append(f"{pad}{'ROOT' if j == 0 else 'JOINT'} {skel.names[j]}")
+        lines.append(pad + "{")
+        lines.append(f"{pad}  OFFSET {numbers(skel.offsets[j])}")
+        chans = skel.channels[j]
+        lines.append(f"{pad}  CHANNELS {len(chans)} {' '.join(chans)}".rstrip())
+        for child in children[j]:
+            joint(child, depth + 1)
+        if j in skel.end_sites:
+            lines.extend([f"{pad}  End Site", f"{pad}  {{",
+                          f"{pad}    OFFSET {numbers(skel.end_sites[j])}", f"{pad}  }}"])
+        lines.append(pad + "}")
+
+    joint(0, 0)
+    lines += ["MOTION", f"Frames: {skel.motion.shape[0]}", f"Frame Time: {skel.frame_time:.8f}"]
+    lines += [numbers(row) for row in skel.motion]
+    return "\n".join(lines) + "\n"

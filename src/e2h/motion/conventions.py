@@ -9,7 +9,10 @@ A :class:`Convention` maps a skeleton's joint names to SMPL joints. Three are bu
   ``LowerArm_L``, ``Hand_L``, ``UpperLeg_L``, ``LowerLeg_L``, ``Foot_L``, ``Toes_L``, …; every
   joint has position channels and the rest skeleton is not a standing pose);
 * ``mixamo`` — Adobe Mixamo rigs (``mixamorig:Hips``, ``mixamorig:LeftUpLeg``, ``Spine1``,
-  ``Spine2``, …; any ``namespace:`` prefix is ignored when matching).
+  ``Spine2``, …; any ``namespace:`` prefix is ignored when matching);
+* ``deepmimic`` — DeepMimic's 3-D humanoid as :mod:`e2h.motion.deepmimic` converts its motion
+  files (``root``, ``chest``, ``neck``, ``head``, ``left_hip``, ``left_knee``, ``left_ankle``,
+  ``left_toe``, ``left_shoulder``, ``left_elbow``, ``left_wrist``, …).
 
 :func:`choose_convention` picks the convention whose required joints the file has (the one
 mapping most of its joints when several do), or the one named by ``motion.bvh_convention``; a
@@ -32,7 +35,8 @@ class Convention:
     """A joint naming convention.
 
     Attributes:
-        name: ``cmu``, ``bandai``, ``mixamo`` (or ``custom`` for a configured joint map).
+        name: ``cmu``, ``bandai``, ``mixamo``, ``deepmimic`` (or ``custom`` for a configured
+            joint map).
         joint_map: file joint name (without namespace prefix) → SMPL joint name.
         optional: joints of ``joint_map`` a file may lack (then filled in from neighbours).
         root_from: ``bvh``: the root orientation is the mapped pelvis joint's BVH rotation
@@ -104,7 +108,19 @@ MIXAMO = Convention("mixamo", _sides({
 }, "Left", "Right"), optional=frozenset({"LeftHandMiddle1", "RightHandMiddle1"}),
     root_from="joints")
 
-CONVENTIONS: dict[str, Convention] = {c.name: c for c in (CMU, BANDAI, MIXAMO)}
+# DeepMimic's humanoid as e2h.motion.deepmimic writes it (its URDF joint names, plus a toe on
+# each foot and a head joint): chest 24 cm above the root (SMPL's spine2), the neck 22 cm above
+# it. Its rest skeleton stands: the measured chain (shins, thighs, spine, neck, head and the head
+# End Site; the horizontal toe bones are skipped) is 156.9 cm of the humanoid's 161.9 cm (the
+# ankles stand 5 cm above the soles).
+DEEPMIMIC = Convention("deepmimic", _sides({
+    "root": "pelvis", "chest": "spine2", "neck": "neck", "head": "head",
+    "{side}_hip": "{side}_hip", "{side}_knee": "{side}_knee", "{side}_ankle": "{side}_ankle",
+    "{side}_toe": "{side}_foot", "{side}_shoulder": "{side}_shoulder",
+    "{side}_elbow": "{side}_elbow", "{side}_wrist": "{side}_wrist",
+}, "left", "right"), root_from="joints", stature_covers=0.969)
+
+CONVENTIONS: dict[str, Convention] = {c.name: c for c in (CMU, BANDAI, MIXAMO, DEEPMIMIC)}
 AUTO = "auto"
 
 

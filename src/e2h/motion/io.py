@@ -113,7 +113,7 @@ def read_bvh(path: Path | str, keyword: str, joint_map: Mapping[str, str] | None
             bone, are put between their neighbours (:data:`FILLED_FROM_NEIGHBOURS`).
         up_axis: the file's up axis, "y" (turned z-up) or "z".
         convention: ``auto`` (chosen from the joint names, :func:`choose_convention`) or
-            ``cmu``, ``bandai``, ``mixamo``.
+            ``cmu``, ``bandai``, ``mixamo``, ``deepmimic``.
 
     Raises:
         E2HInputError: a malformed file, or a skeleton no convention (or the given one, or the

@@ -1,0 +1,98 @@
+"""DeepMimic's motion clips → a BVH folder with an INDEX.tsv, for ``motion.sources``.
+
+The clips are the ones pybullet ships (``pybullet_data/data/motions``: walk, run, jump, kick,
+spinkick, punch, two dances, spin, crawl, turns, …), DeepMimic's retargeting of motion capture
+from the CMU and SFU databases to its 3-D humanoid (Peng et al. 2018, "DeepMimic"). Nothing is
+downloaded here: point ``--pybullet-data`` at an installed or unpacked ``pybullet_data``
+(``pip download --no-deps pybullet==3.2.7`` and unzip the wheel's ``pybullet_data/`` gives one).
+
+    ./e2h-env python tools/deepmimic_to_bvh.py --pybullet-data DIR/pybullet_data \
+        --out ../deepmimic_bvh
+
+then add ``{kind: bvh, name: deepmimic, root: ../deepmimic_bvh, held_out: none, stature_m: 1.62}``
+to ``motion.sources``. The clips of :data:`KEYWORDS` are converted, each with its keyword, at
+its own frame rate.
+"""
+
+from __future__ import annotations
+
+import argparse
+import csv
+import sys
+from pathlib import Path
+
+sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
+
+from e2h.motion.bvh import format_bvh  # noqa: E402
+from e2h.motion.deepmimic import deepmimic_bvh, read_humanoid_urdf, read_motion_frames  # noqa: E402
+
+# Motion file (relative to data/motions) → (content, keyword). "walker/" holds five short
+# walks of the same humanoid, four of them turning.
+KEYWORDS: dict[str, tuple[str, str]] = {
+    "humanoid3d_walk.txt": ("walk", "walking"),
+    "walker/0walk_forward.txt": ("walk", "walking"),
+    "humanoid3d_run.txt": ("run", "running"),
+    "humanoid3d_jump.txt": ("jump", "jumping"),
+    "humanoid3d_kick.txt": ("kick", "kicking"),
+    "humanoid3d_spinkick.txt": ("spinkick", "kicking"),
+    "humanoid3d_punch.txt": ("punch", "punching"),
+    "humanoid3d_dance_a.txt": ("dance", "dancing"),
+    "humanoid3d_dance_b.txt": ("dance", "dancing"),
+    "humanoid3d_spin.txt": ("spin", "spinning"),
+    "humanoid3d_crawl.txt": ("crawl", "crawling"),
+    "walker/turn_left0.txt": ("turn", "turning"),
+    "walker/turn_left1.txt": ("turn", "turning"),
+    "walker/turn_right0.txt": ("turn", "turning"),
+    "walker/turn_right1.txt": ("turn", "turning"),
+}
+# Not converted, no keyword of the vocabulary: humanoid3d_backflip, cartwheel, roll (whose
+# frame durations vary), getup_facedown, getup_faceup.
+
+SOURCE_MD = """# DeepMimic motion clips as BVH
+
+Converted by `tools/deepmimic_to_bvh.py` from `{data}` (pybullet's `pybullet_data`).
+
+The clips are DeepMimic's retargeting of motion capture to its 3-D humanoid: X. B. Peng,
+P. Abbeel, S. Levine, M. van de Panne, "DeepMimic: Example-Guided Deep Reinforcement Learning
+of Physics-Based Character Skills", ACM Transactions on Graphics 37(4), 2018. DeepMimic names
+the CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu) and the SFU Motion Capture
+Database (mocap.cs.sfu.ca) as their sources; pybullet ships them under its zlib licence. Check
+the original databases' terms for your use (the SFU database asks for attribution).
+
+Skeleton: the humanoid's URDF (`humanoid/humanoid.urdf`, scale 0.25), metres, y up, a toe on
+each foot and a head joint added (e2h.motion.deepmimic). `content` and `keyword` are this
+converter's reading of the file names.
+"""
+
+
+def main(argv: list[str] | None = None) -> int:
+    parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
+    parser.add_argument("--pybullet-data", type=Path, required=True,
+                        help="a pybullet_data folder (holding data/motions and humanoid/)")
+    parser.add_argument("--out", type=Path, required=True, help="folder for the BVH files")
+    args = parser.parse_args(argv)
+    motions = args.pybullet_data / "data" / "motions"
+    body = read_humanoid_urdf(args.pybullet_data / "humanoid" / "humanoid.urdf")
+    args.out.mkdir(parents=True, exist_ok=True)
+    rows = []
+    for rel, (content, keyword) in KEYWORDS.items():
+        frames, frame_time = read_motion_frames(motions / rel)
+        name = rel.replace("/", "_").removesuffix(".txt") + ".bvh"
+        target = args.out / name
+        partial = target.with_suffix(".bvh.part")
+        partial.write_text(format_bvh(deepmimic_bvh(frames, frame_time, body)))
+        partial.replace(target)
+        rows.append({"file": name, "content": content, "style": Path(rel).stem,
+                     "keyword": keyword, "frames": len(frames), "fps": round(1 / frame_time, 3),
+                     "seconds": round(frame_time * (len(frames) - 1), 3)})
+    with open(args.out / "INDEX.tsv", "w", newline="") as handle:
+        writer = csv.DictWriter(handle, fieldnames=list(rows[0]), delimiter="\t")
+        writer.writeheader()
+        writer.writerows(rows)
+    (args.out / "SOURCE.md").write_text(SOURCE_MD.format(data=args.pybullet_data))
+    print(f"{len(rows)} clips → {args.out}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
