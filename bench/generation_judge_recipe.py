@@ -22,7 +22,9 @@ the synthetic generator (as the held-out CMU jumping, squatting and turning clip
 recorded training clips of those keywords are dropped (their synthetic ones stay), and their
 inner validation clips are scored apart from the others'. ``--mirrored`` scores the left-right
 mirror images of the inner validation clips instead (a wave with the other hand, a kick with
-the other leg: a judge that depends on the side fails them).
+the other leg: a judge that depends on the side fails them). A variant's ``"ensemble": N``
+trains N judges (seeds seed, seed + 1, …) and scores their mean keyword probabilities beside
+the first judge alone.
 """
 
 from __future__ import annotations
@@ -91,6 +93,7 @@ def main() -> None:
     for variant in json.loads(args.variants):
         variant = dict(variant)
         synthetic = variant.pop("judge_synthetic", "all")
+        members = int(variant.pop("ensemble", 1))
         fixed = {k: variant.pop(k) for k in list(variant) if k not in base.__dict__}
         settings = JudgeSettings(**(base.__dict__ | variant))
         mine = generator_clips(train, synthetic)
@@ -98,28 +101,42 @@ def main() -> None:
         n_features = judge_features(data[0][0][:3], names).shape[1]
         sizes = JudgeSizes.from_settings(settings, n_features, len(words))
         start = time.process_time()
-        judge, _ = train_judge(data, names, words, sizes,
-                               JudgeTraining.from_settings(settings, **fixed), seed)
+        # member i trains with seed + i, so member 0 is the single judge of the same variant
+        probs = []
+        for member in range(members):
+            judge, _ = train_judge(data, names, words, sizes,
+                                   JudgeTraining.from_settings(settings, **fixed), seed + member)
+            probs.append(np.stack([judge.judge(points)[1] for points, _ in val_points]))
         cpu = time.process_time() - start
-        hits: dict[str, list[bool]] = {}
-        mistakes: dict[str, list[str]] = {}
-        for points, keyword in val_points:
-            _, probs = judge.judge(points)
-            predicted = words[int(np.argmax(probs))]
-            hits.setdefault(keyword, []).append(predicted == keyword)
-            if predicted != keyword:
-                mistakes.setdefault(keyword, []).append(predicted)
-        per = {k: float(np.mean(v)) for k, v in sorted(hits.items())}
-        apart = {"recorded-trained": [h for k, v in hits.items() if k not in unrecorded
-                                      for h in v],
-                 "synthetic-only": [h for k, v in hits.items() if k in unrecorded for h in v]}
-        top1 = {name: float(np.mean(v)) for name, v in apart.items() if v}
         label = json.dumps(variant | fixed | {"judge_synthetic": synthetic})
-        print(f"{label}\t{cpu:.0f} s CPU\t"
-              + " ".join(f"{name} top-1 {v:.3f} ({len(apart[name])})" for name, v in top1.items())
-              + "\t" + " ".join(f"{k}:{v:.2f}" for k, v in per.items())
-              + "\tmistakes " + json.dumps({k: sorted(v) for k, v in mistakes.items()}),
-              flush=True)
+        scored = [("single", probs[0])]
+        if members > 1:
+            scored.append((f"ensemble of {members}", np.mean(probs, axis=0)))
+        for what, p in scored:
+            report(f"{label} {what}", cpu, p, val_points, words, unrecorded)
+
+
+def report(label: str, cpu: float, probs: np.ndarray, val_points: list, words: list[str],
+           unrecorded: set[str]) -> None:
+    """Print one line: top-1 of the recorded-trained and synthetic-only keywords' clips, per
+    keyword, and the mistakes."""
+    hits: dict[str, list[bool]] = {}
+    mistakes: dict[str, list[str]] = {}
+    for p, (_, keyword) in zip(probs, val_points, strict=True):
+        predicted = words[int(np.argmax(p))]
+        hits.setdefault(keyword, []).append(predicted == keyword)
+        if predicted != keyword:
+            mistakes.setdefault(keyword, []).append(predicted)
+    per = {k: float(np.mean(v)) for k, v in sorted(hits.items())}
+    apart = {"recorded-trained": [h for k, v in hits.items() if k not in unrecorded
+                                  for h in v],
+             "synthetic-only": [h for k, v in hits.items() if k in unrecorded for h in v]}
+    top1 = {name: float(np.mean(v)) for name, v in apart.items() if v}
+    print(f"{label}\t{cpu:.0f} s CPU\t"
+          + " ".join(f"{name} top-1 {v:.3f} ({len(apart[name])})" for name, v in top1.items())
+          + "\t" + " ".join(f"{k}:{v:.2f}" for k, v in per.items())
+          + "\tmistakes " + json.dumps({k: sorted(v) for k, v in mistakes.items()}),
+          flush=True)
 
 
 if __name__ == "__main__":

@@ -765,6 +765,7 @@ properties:
           augment_copies: {description: 'Augmented copies of each training clip (travel speed x0.7-4, path curvature +-0.8 rad/s, torso shape; e2h.motion.judge.augment.augment_points); 0 = off.', type: integer, minimum: 0, maximum: 50, default: 0}
           mirror: {description: 'Also train on the left-right mirror image of every training clip and augmented copy (a kick with the other leg, a wave with the other hand; e2h.motion.judge.augment.mirror_points).', type: boolean, default: false}
           group_dropout: {description: 'Chance that a feature group of a training crop (one limb edge''s direction and rate, the root channels, the feet heights; e2h.motion.judge.features.feature_groups) is set to its training mean, so the judge does not lean on one cue; 0 = off.', type: number, minimum: 0, exclusiveMaximum: 1, default: 0.0}
+          ensemble: {description: 'Judge members trained with seeds seed, seed + 1, ...; the judge averages their keyword probabilities and puts their embeddings side by side (R-precision, FID). 1 = one network (the judge as before).', type: integer, minimum: 1, default: 1}
       generate:
         description: Sampling of generated clips (results/motion/generated/{keyword}_{k}.npz).
         type: object

@@ -93,7 +93,7 @@ class LMSettings:
 @dataclass(frozen=True, kw_only=True)
 class JudgeSettings:
     """The motion judge: sizes, optimisation, augmented and mirrored copies per training
-    clip, feature-group dropout."""
+    clip, feature-group dropout, and how many members (seeds) it averages."""
 
     width: int = 96
     embed_dim: int = 32
@@ -104,6 +104,7 @@ class JudgeSettings:
     augment_copies: int = 0
     mirror: bool = False
     group_dropout: float = 0.0
+    ensemble: int = 1
 
 
 @section("motion.generate")

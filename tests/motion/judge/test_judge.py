@@ -7,6 +7,7 @@ import pytest
 import torch
 
 from e2h.formats.skeleton import JOINT_INDEX, forward_kinematics
+from e2h.motion.dataset import save_training_set
 from e2h.motion.generate.training_set import synthetic_training_clips
 from e2h.motion.judge import (
     JudgeSizes,
@@ -18,6 +19,9 @@ from e2h.motion.judge import (
     train_judge,
 )
 from e2h.motion.judge.features import feature_groups
+from e2h.motion.judge.model import Judge
+from e2h.motion.judge.training import train_judge_files
+from e2h.motion.models import load_torch
 from e2h.motion.settings import JudgeSettings
 from e2h.robot.spec import TIENKUNG_KEYPOINTS
 from e2h.synth.motion import Variation, make_clip
@@ -127,3 +131,36 @@ def test_group_dropout_trains_reproducibly_and_differs_from_none():
 
     assert history(0.5) == history(0.5)
     assert history(0.5) != history(0.0)
+
+
+def test_an_ensemble_averages_its_members_and_one_member_is_the_single_judge(tmp_path):
+    torch.set_num_threads(1)
+    clips = synthetic_training_clips(WORDS[:3], count=2, duration_s=2.0, seed=3)
+    save_training_set(tmp_path / "set.npz", clips)
+    keypoints = tuple(TIENKUNG_KEYPOINTS)
+
+    def trained(members: int) -> Judge:
+        settings = JudgeSettings(width=16, embed_dim=8, n_layers=1, steps=20,
+                                 ensemble=members)
+        out = tmp_path / f"judge{members}.pt"
+        model = train_judge_files(tmp_path / "set.npz", WORDS[:3], keypoints, settings, 5,
+                                  out, tmp_path / f"judge{members}.json")
+        assert model.summary["ensemble"] == members
+        assert len(model.summary["member_final"]) == members
+        return Judge.load(out)
+
+    single, three = trained(1), trained(3)
+    assert len(single.members) == 1 and len(three.members) == 3
+    # a one-member file is the judge file as before (one state_dict), and member 0 of the
+    # ensemble is that judge (seed, seed + 1, ...)
+    assert "state_dict" in load_torch(tmp_path / "judge1.pt")
+    for name, value in single.members[0].state_dict().items():
+        assert torch.equal(value, three.members[0].state_dict()[name])
+    names = judge_joint_names(keypoints)
+    points = _clip_joints("jumping", duration_s=1.5)[:, [JOINT_INDEX[n] for n in names]]
+    emb, probs = three.judge(points)
+    apart = [Judge((m,), three.names, three.keywords).judge(points) for m in three.members]
+    assert emb.shape == (24,) and three.prototypes.shape == (len(three.keywords), 24)
+    np.testing.assert_allclose(probs, np.mean([p for _, p in apart], axis=0))
+    np.testing.assert_allclose(emb, np.concatenate([e for e, _ in apart]))
+    assert not np.allclose(apart[0][1], apart[1][1])      # the members differ

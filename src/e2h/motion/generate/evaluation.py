@@ -73,7 +73,7 @@ def set_metrics(judge: Judge, emb: np.ndarray, probs: np.ndarray, labels: np.nda
     (N,), FIDs (:func:`fids`) against the ``reference`` embeddings (M, E) with keyword labels
     (M,)."""
     rng = np.random.default_rng(seed)
-    protos = judge.model.prototypes.numpy().astype(np.float64)
+    protos = judge.prototypes
     r = r_precision(emb, labels, protos, rng)
     return {"n_clips": float(len(emb)), "r_precision_top1": r[1], "r_precision_top2": r[2],
             "r_precision_top3": r[3]} | fids(reference, reference_labels, emb, labels) | {

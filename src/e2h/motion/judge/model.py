@@ -2,7 +2,8 @@
 
 :meth:`MotionJudge.embed` gives an embedding (B, E) for FID, diversity and multimodality;
 :meth:`Judge.judge` keyword probabilities (K,); the keyword prototypes (mean training embedding
-per keyword, a buffer of the model) are the "text" side of R-precision.
+per keyword, a buffer of the model) are the "text" side of R-precision. A :class:`Judge` may hold
+several members (an ensemble), whose probabilities it averages.
 """
 
 from __future__ import annotations
@@ -106,30 +107,45 @@ class MotionJudge(nn.Module):
 
 @dataclass
 class Judge:
-    """A trained judge with its joint set and keyword list."""
+    """A trained judge: one or more member networks (``motion.judge.ensemble``, trained with
+    different seeds) with its joint set and keyword list.
 
-    model: MotionJudge
+    Its keyword probabilities are the mean of the members'; its embedding is the members'
+    embeddings side by side (N·E), and so are its prototypes, so that distances in it are the
+    sums of the members' squared distances. One member is the single judge exactly.
+    """
+
+    members: tuple[MotionJudge, ...]
     names: tuple[str, ...]
     keywords: tuple[str, ...]
 
-    def _tensor(self, points: np.ndarray) -> torch.Tensor:
-        feats = judge_features(points, self.names)
-        norm = (feats - self.model.mean.numpy()) / self.model.std.numpy()
-        return torch.from_numpy(norm.astype(np.float32))[None]
+    @property
+    def prototypes(self) -> np.ndarray:
+        """(K, N·E) keyword prototypes, float64."""
+        return np.concatenate([m.prototypes.numpy() for m in self.members],
+                              axis=1).astype(np.float64)
 
     @torch.no_grad()
     def judge(self, points: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
-        """(embedding (E,), keyword probabilities (K,)) of keypoints (T, J, 3) m."""
-        self.model.eval()
-        x = self._tensor(points)
-        emb = self.model.embed(x)
-        probs = F.softmax(self.model.classify(F.relu(emb)), dim=-1)
-        return emb[0].numpy().astype(np.float64), probs[0].numpy().astype(np.float64)
+        """(embedding (N·E,), keyword probabilities (K,)) of keypoints (T, J, 3) m."""
+        feats = judge_features(points, self.names)
+        embeddings, probs = [], []
+        for model in self.members:
+            model.eval()
+            norm = (feats - model.mean.numpy()) / model.std.numpy()
+            x = torch.from_numpy(norm.astype(np.float32))[None]
+            emb = model.embed(x)
+            embeddings.append(emb[0].numpy().astype(np.float64))
+            probs.append(F.softmax(model.classify(F.relu(emb)), dim=-1)[0].numpy()
+                         .astype(np.float64))
+        return np.concatenate(embeddings), np.mean(probs, axis=0)
 
     def state(self, training: JudgeTraining) -> dict:
-        return {"sizes": asdict(self.model.sizes), "training": asdict(training),
-                "names": list(self.names), "keywords": list(self.keywords),
-                "state_dict": self.model.state_dict()}
+        state = {"sizes": asdict(self.members[0].sizes), "training": asdict(training),
+                 "names": list(self.names), "keywords": list(self.keywords)}
+        if len(self.members) == 1:
+            return state | {"state_dict": self.members[0].state_dict()}
+        return state | {"member_state_dicts": [m.state_dict() for m in self.members]}
 
     @classmethod
     def load(cls, path: Path | str) -> Judge:
@@ -138,7 +154,11 @@ class Judge:
 
     @classmethod
     def from_state(cls, state: dict) -> Judge:
-        model = MotionJudge(JudgeSizes(**state["sizes"]))
-        model.load_state_dict(state["state_dict"])
-        model.eval()
-        return cls(model, tuple(state["names"]), tuple(state["keywords"]))
+        dicts = state.get("member_state_dicts") or [state["state_dict"]]
+        members = []
+        for state_dict in dicts:
+            model = MotionJudge(JudgeSizes(**state["sizes"]))
+            model.load_state_dict(state_dict)
+            model.eval()
+            members.append(model)
+        return cls(tuple(members), tuple(state["names"]), tuple(state["keywords"]))

@@ -120,7 +120,7 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     protos = np.stack([emb[labels == i].mean(0) if (labels == i).any()
                        else np.zeros(sizes.embed_dim) for i in range(len(keywords))])
     model.prototypes.copy_(torch.from_numpy(protos.astype(np.float32)))
-    return Judge(model, tuple(names), tuple(keywords)), history
+    return Judge((model,), tuple(names), tuple(keywords)), history
 
 
 def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Sequence[str],
@@ -128,6 +128,10 @@ def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Se
                       ) -> TrainedModel:
     """Train the judge on a training-set file and write the model file ``out`` and its summary
     json (sizes, training, seconds, clips, joints, keywords, final losses).
+
+    With ``settings.ensemble`` N > 1 it trains N members with seeds ``seed``, ``seed + 1``, …
+    (member 0 is the single judge of the same settings); the history and ``final`` are member
+    0's, ``member_final`` every member's.
 
     Args:
         keywords: the generation keywords (the clips' other keywords are appended).
@@ -142,13 +146,23 @@ def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Se
     sizes = JudgeSizes.from_settings(settings, n_features, len(words))
     training = JudgeTraining.from_settings(settings)
     start = time.perf_counter()
-    judge, history = train_judge(data, names, words, sizes, training, seed,
-                                 progress_logger("judge"))
+    members, histories = [], []
+    for member in range(int(settings.ensemble)):
+        judge, history = train_judge(data, names, words, sizes, training, seed + member,
+                                     progress_logger(f"judge member {member}"))
+        members.extend(judge.members)
+        histories.append(history)
+    judge = Judge(tuple(members), tuple(names), tuple(words))
     seconds = time.perf_counter() - start
     save_torch(out, judge.state(training))
+
+    def final(history: dict[str, list[float]]) -> dict[str, float]:
+        return {k: v[-1] for k, v in history.items() if v}
+
     summary = {"sizes": sizes.__dict__, "training": dict(training.__dict__),
-               "train_seconds": seconds, "n_clips": len(data), "joints": list(names),
-               "keywords": words, "final": {k: v[-1] for k, v in history.items() if v}}
+               "ensemble": len(members), "train_seconds": seconds, "n_clips": len(data),
+               "joints": list(names), "keywords": words, "final": final(histories[0]),
+               "member_final": [final(h) for h in histories]}
     write_json(summary_path, summary)
     log.info("judge: %s", summary)
-    return TrainedModel(sizes, training, summary, history, seconds)
+    return TrainedModel(sizes, training, summary, histories[0], seconds)
