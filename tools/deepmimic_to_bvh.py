@@ -3,8 +3,9 @@
 The clips are the ones pybullet ships (``pybullet_data/data/motions``: walk, run, jump, kick,
 spinkick, punch, two dances, spin, crawl, turns, …), DeepMimic's retargeting of motion capture
 from the CMU and SFU databases to its 3-D humanoid (Peng et al. 2018, "DeepMimic"). Nothing is
-downloaded here: point ``--pybullet-data`` at an installed or unpacked ``pybullet_data``
-(``pip download --no-deps pybullet==3.2.7`` and unzip the wheel's ``pybullet_data/`` gives one).
+downloaded here: ``--pybullet-data`` names an unpacked ``pybullet_data`` (``pip download --no-deps
+pybullet==3.2.7`` and unzip the wheel's ``pybullet_data/``); without it, the installed
+``pybullet_data`` package's folder is used (``pip install pybullet``).
 
     ./e2h-env python tools/deepmimic_to_bvh.py --pybullet-data DIR/pybullet_data \
         --out ../deepmimic_bvh
@@ -23,6 +24,7 @@ from pathlib import Path
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "src"))
 
+from e2h.errors import E2HInputError  # noqa: E402
 from e2h.motion.bvh import format_bvh  # noqa: E402
 from e2h.motion.deepmimic import deepmimic_bvh, read_humanoid_urdf, read_motion_frames  # noqa: E402
 
@@ -67,24 +69,37 @@ converter's reading of the file names.
 
 def main(argv: list[str] | None = None) -> int:
     parser = argparse.ArgumentParser(description=__doc__.split("\n\n")[0])
-    parser.add_argument("--pybullet-data", type=Path, required=True,
-                        help="a pybullet_data folder (holding data/motions and humanoid/)")
+    parser.add_argument("--pybullet-data", type=Path, default=None,
+                        help="a pybullet_data folder (holding data/motions and humanoid/); "
+                             "default: the installed pybullet_data package's")
     parser.add_argument("--out", type=Path, required=True, help="folder for the BVH files")
     args = parser.parse_args(argv)
+    if args.pybullet_data is None:
+        try:
+            import pybullet_data
+        except ImportError:
+            parser.error("pybullet_data is not installed: give --pybullet-data")
+        args.pybullet_data = Path(pybullet_data.getDataPath())
     motions = args.pybullet_data / "data" / "motions"
-    body = read_humanoid_urdf(args.pybullet_data / "humanoid" / "humanoid.urdf")
+    texts, rows = {}, []
+    try:        # everything is read and converted before anything is written
+        body = read_humanoid_urdf(args.pybullet_data / "humanoid" / "humanoid.urdf")
+        for rel, (content, keyword) in KEYWORDS.items():
+            frames, frame_time = read_motion_frames(motions / rel)
+            name = rel.replace("/", "_").removesuffix(".txt") + ".bvh"
+            texts[name] = format_bvh(deepmimic_bvh(frames, frame_time, body))
+            rows.append({"file": name, "content": content, "style": Path(rel).stem,
+                         "keyword": keyword, "frames": len(frames),
+                         "fps": round(1 / frame_time, 3),
+                         "seconds": round(frame_time * (len(frames) - 1), 3)})
+    except E2HInputError as err:
+        print(f"deepmimic_to_bvh: {err}", file=sys.stderr)
+        return 2
     args.out.mkdir(parents=True, exist_ok=True)
-    rows = []
-    for rel, (content, keyword) in KEYWORDS.items():
-        frames, frame_time = read_motion_frames(motions / rel)
-        name = rel.replace("/", "_").removesuffix(".txt") + ".bvh"
-        target = args.out / name
-        partial = target.with_suffix(".bvh.part")
-        partial.write_text(format_bvh(deepmimic_bvh(frames, frame_time, body)))
-        partial.replace(target)
-        rows.append({"file": name, "content": content, "style": Path(rel).stem,
-                     "keyword": keyword, "frames": len(frames), "fps": round(1 / frame_time, 3),
-                     "seconds": round(frame_time * (len(frames) - 1), 3)})
+    for name, text in texts.items():
+        partial = args.out / f"{name}.part"
+        partial.write_text(text)
+        partial.replace(args.out / name)
     with open(args.out / "INDEX.tsv", "w", newline="") as handle:
         writer = csv.DictWriter(handle, fieldnames=list(rows[0]), delimiter="\t")
         writer.writeheader()

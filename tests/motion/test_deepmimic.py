@@ -5,6 +5,8 @@ the file and the field."""
 from __future__ import annotations
 
 import json
+import subprocess
+import sys
 from pathlib import Path
 
 import numpy as np
@@ -23,6 +25,17 @@ from e2h.motion.deepmimic import (
     read_motion_frames,
 )
 from e2h.motion.io import read_bvh
+from e2h.motion.settings import SourceSettings
+from e2h.motion.sources import recorded_clips
+
+TOOL = Path(__file__).resolve().parents[2] / "tools" / "deepmimic_to_bvh.py"
+CONVERTED = (
+    "humanoid3d_walk.txt", "walker/0walk_forward.txt", "humanoid3d_run.txt",
+    "humanoid3d_jump.txt", "humanoid3d_kick.txt", "humanoid3d_spinkick.txt",
+    "humanoid3d_punch.txt", "humanoid3d_dance_a.txt", "humanoid3d_dance_b.txt",
+    "humanoid3d_spin.txt", "humanoid3d_crawl.txt", "walker/turn_left0.txt",
+    "walker/turn_left1.txt", "walker/turn_right0.txt", "walker/turn_right1.txt",
+)
 
 # DeepMimic humanoid.urdf's joint origins (its units; the file is loaded at scale 0.25).
 ORIGINS = {
@@ -162,3 +175,41 @@ def test_a_urdf_without_a_joint_names_it(tmp_path: Path) -> None:
     with pytest.raises(E2HInputError) as err:
         read_humanoid_urdf(write_urdf(tmp_path / "humanoid.urdf", drop="left_knee"))
     assert err.value.field == "joint left_knee"
+
+
+def test_the_converter_writes_a_bvh_source_the_library_reads(tmp_path: Path) -> None:
+    """tools/deepmimic_to_bvh.py on a pybullet_data-shaped folder: one BVH per known motion,
+    an INDEX.tsv that a ``kind: bvh`` source reads with its keywords, and a SOURCE.md."""
+    data = tmp_path / "pybullet_data"
+    (data / "humanoid").mkdir(parents=True)
+    write_urdf(data / "humanoid" / "humanoid.urdf")
+    for number, rel in enumerate(CONVERTED):
+        target = data / "data" / "motions" / rel
+        target.parent.mkdir(parents=True, exist_ok=True)
+        target.write_text(json.dumps({"Loop": "wrap",
+                                      "Frames": random_frames(10, seed=number).tolist()}))
+    out = tmp_path / "deepmimic_bvh"
+    run = subprocess.run([sys.executable, str(TOOL), "--pybullet-data", str(data), "--out",
+                          str(out)], capture_output=True, text=True, check=False)
+    assert run.returncode == 0, run.stderr
+    assert (out / "SOURCE.md").is_file() and not list(out.glob("*.part"))
+    clips = recorded_clips(SourceSettings(kind="bvh", name="deepmimic", root=str(out),
+                                          held_out="none", stature_m=1.62))
+    assert len(clips) == len(CONVERTED)
+    keywords = sorted(clip.keyword for clip in clips.values())
+    assert keywords.count("turning") == 4 and keywords.count("dancing") == 2
+    assert {clip.provenance["split"] for clip in clips.values()} == {"train"}
+    jump = read_bvh(out / "humanoid3d_jump.bvh", "jumping", stature_m=1.62)
+    assert "convention=deepmimic" in jump.source
+
+
+def test_the_converter_stops_on_a_missing_motion_file(tmp_path: Path) -> None:
+    data = tmp_path / "pybullet_data"
+    (data / "humanoid").mkdir(parents=True)
+    write_urdf(data / "humanoid" / "humanoid.urdf")
+    run = subprocess.run([sys.executable, str(TOOL), "--pybullet-data", str(data), "--out",
+                          str(tmp_path / "out")], capture_output=True, text=True, check=False)
+    assert run.returncode == 2
+    lines = run.stderr.strip().splitlines()
+    assert len(lines) == 1 and "humanoid3d_walk.txt" in lines[0] and "Frames" in lines[0]
+    assert not (tmp_path / "out").exists()      # nothing half-written
