@@ -46,6 +46,7 @@ class FeaturesSettings:
     train_variations_per_keyword: int = 12
     library_train_fraction: float = 0.0
     max_clip_s: float = 10.0
+    max_still_s: float | None = None
     generator_synthetic: str = "fill"
 
 

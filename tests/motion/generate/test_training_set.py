@@ -16,7 +16,7 @@ from e2h.motion.dataset import (
     save_training_set,
     split_library,
 )
-from e2h.motion.generate.training_set import segments, training_clips
+from e2h.motion.generate.training_set import segments, training_clips, trim_still_ends
 from e2h.motion.settings import FeaturesSettings
 
 
@@ -74,3 +74,33 @@ def test_balanced_draws_give_every_keyword_its_share():
     draws = balanced_draw(keyword_groups(keywords), 3000, np.random.default_rng(0))
     counts = np.bincount([["walking", "kicking", "cowboy"].index(keywords[i]) for i in draws])
     assert (np.abs(counts / 3000 - 1 / 3) < 0.04).all()
+
+
+def _standing_then_moving(frames_still: int, frames_moving: int, frames_after: int) -> np.ndarray:
+    joints = np.zeros((frames_still + frames_moving + frames_after, 24, 3))
+    moving = np.arange(frames_moving)[:, None, None] * np.full((1, 24, 3), 0.02)   # 1.0 m/s
+    joints[frames_still:frames_still + frames_moving] = moving
+    joints[frames_still + frames_moving:] = moving[-1]
+    return joints
+
+
+def test_still_ends_are_trimmed_from_recorded_training_clips_only(tmp_path):
+    # 9 s standing, 3 s moving, 2 s standing: with max_still_s 0.5, 15 still frames are left
+    # at each end; the synthetic fill and the held-out take are never trimmed
+    joints = _standing_then_moving(270, 90, 60)
+    clip = Clip(joints, "dancing", "take", "mocap")
+    trimmed = trim_still_ends(clip, 15)
+    assert len(trimmed.joints) == 15 + 90 + 15
+    assert np.array_equal(trimmed.joints[15], joints[270])
+    still = Clip(np.zeros((100, 24, 3)), "dancing", "still", "mocap")
+    assert len(trim_still_ends(still, 15).joints) == 31
+    recorded = tmp_path / "take.npz"
+    save_clip(MotionClip(joints, joints[:, 0], np.tile([1.0, 0, 0, 0], (len(joints), 1)), 30.0,
+                         "dancing", "take", "x", {"source": "mocap", "kind": "bvh",
+                                                  "split": "train"}), recorded)
+    held = _clip(tmp_path / "held.npz", "dancing", 400, "heldout")
+    whole = training_clips(["dancing"], [recorded, held], FeaturesSettings(
+        train_variations_per_keyword=0, max_clip_s=60), 2.0, 0)
+    cut = training_clips(["dancing"], [recorded, held], FeaturesSettings(
+        train_variations_per_keyword=0, max_clip_s=60, max_still_s=0.5), 2.0, 0)
+    assert [len(c.joints) for c in whole] == [420] and [len(c.joints) for c in cut] == [120]

@@ -6,7 +6,9 @@ library's clips) plus the library's training clips (:func:`split_library`): thos
 provenance split is ``train`` (their source's ``held_out`` says so: whole takes) and, for clips
 without one, ``motion.features.library_train_fraction`` of each keyword's clips. The other
 library clips are held out: the evaluation's "real" set, never seen by the tokenizer, the LM or
-the judge. Library clips longer than ``motion.features.max_clip_s`` are cut into equal
+the judge. Recorded training clips keep at most ``motion.features.max_still_s`` seconds of
+stillness at each end (:func:`trim_still_ends`; null: whole). Library clips longer than
+``motion.features.max_clip_s`` are cut into equal
 consecutive segments (the LM's sequences have a length limit); every training clip records its
 origin (``synthetic`` or the recorded source), so the generator can leave out the synthetic
 clips of keywords that have recorded ones (``motion.features.generator_synthetic``).
@@ -59,6 +61,25 @@ def segments(clip: Clip, max_frames: int) -> list[Clip]:
             for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))]
 
 
+STILL_SPEED_MPS = 0.15   # a frame is still when no joint moves faster than this
+
+
+def trim_still_ends(clip: Clip, max_frames: int) -> Clip:
+    """The clip with at most ``max_frames`` still frames left at each end (a frame is still when
+    no joint moves faster than :data:`STILL_SPEED_MPS`); a clip that is still throughout keeps
+    its first ``2 · max_frames + 1`` frames."""
+    speed = np.linalg.norm(np.diff(clip.joints, axis=0), axis=2).max(axis=1) * FPS
+    moving = np.flatnonzero(speed >= STILL_SPEED_MPS)
+    if len(moving) == 0:
+        begin, end = 0, min(len(clip.joints), 2 * max_frames + 1)
+    else:
+        begin = max(0, int(moving[0]) - max_frames)
+        end = min(len(clip.joints), int(moving[-1]) + 2 + max_frames)
+    if (begin, end) == (0, len(clip.joints)):
+        return clip
+    return Clip(clip.joints[begin:end], clip.keyword, clip.name, clip.origin)
+
+
 def training_clips(keywords: Sequence[str], library: Sequence[Path | str],
                    features: FeaturesSettings, duration_s: float, seed: int) -> list[Clip]:
     """Synthetic training clips plus the training share of the library (see module doc).
@@ -70,7 +91,11 @@ def training_clips(keywords: Sequence[str], library: Sequence[Path | str],
                                      duration_s, seed)
     train, _ = split_library(library, features.library_train_fraction, seed)
     max_frames = int(round(features.max_clip_s * FPS))
-    clips += [s for p in train for s in segments(library_clip(p), max_frames)]
+    recorded = [library_clip(p) for p in train]
+    if features.max_still_s is not None:
+        still = int(round(features.max_still_s * FPS))
+        recorded = [trim_still_ends(c, still) if c.recorded else c for c in recorded]
+    clips += [s for c in recorded for s in segments(c, max_frames)]
     if not clips:
         raise ValueError("no training clips: set motion.features.train_variations_per_keyword "
                          "> 0 or library_train_fraction > 0")
