@@ -11,8 +11,9 @@ results/motion/model or the release in resources/motion):
 Generates the clips of the 6-word subset (or --keywords) with the preset's sampling settings and
 the given seed (pick one other than the run's, for samples the DAG never drew), and prints one
 JSON line: per keyword the accepted share, the judge's three commonest verdicts, and how many
-clips are frozen (in at least half the frames no joint moves faster than ``STILL_SPEED_MPS``:
-one pose held, which a judge may still accept) and how many of those were accepted.
+clips are frozen (``e2h.motion.generate.metrics.frozen_share``: in at least half the frames no
+joint moves faster than 0.15 m/s: one pose held, which a judge may still accept) and how many
+of those were accepted.
 """
 
 from __future__ import annotations
@@ -25,15 +26,14 @@ from pathlib import Path
 
 os.environ.setdefault("OMP_NUM_THREADS", "1")
 
-import numpy as np  # noqa: E402
 import torch  # noqa: E402
 
 from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.formats.motion_clip import load_clip  # noqa: E402
 from e2h.formats.skeleton import JOINT_INDEX  # noqa: E402
 from e2h.motion.generate.evaluation import judge_all  # noqa: E402
+from e2h.motion.generate.metrics import frozen_share  # noqa: E402
 from e2h.motion.generate.sampling import generate_files  # noqa: E402
-from e2h.motion.generate.training_set import STILL_SPEED_MPS  # noqa: E402
 from e2h.motion.judge import Judge  # noqa: E402
 from e2h.motion.settings import GenerateSettings  # noqa: E402
 from e2h.settings import from_config  # noqa: E402
@@ -62,7 +62,7 @@ def main() -> None:
         clips = [load_clip(p) for p in sorted(args.out_dir.glob(f"{keyword}_*.npz"))]
         _, probs = judge_all(judge, [c.joints[:, joints] for c in clips])
         verdicts = [judge.keywords[i] for i in probs.argmax(axis=1)]
-        frozen = [frozen_clip(c.joints, c.fps) for c in clips]
+        frozen = [frozen_share([c.joints], c.fps) == 1.0 for c in clips]
         result[keyword] = {
             "accepted": round(verdicts.count(keyword) / len(verdicts), 3),
             "n": len(verdicts),
@@ -73,13 +73,6 @@ def main() -> None:
     mean = sum(r["accepted"] for r in result.values()) / len(result)
     print(json.dumps({"model_dir": str(args.model_dir), "seed": args.seed,
                       "mean_accepted": round(mean, 3), "per_keyword": result}))
-
-
-def frozen_clip(joints: np.ndarray, fps: float) -> bool:
-    """True when in at least half the frames of (T, 24, 3) m no joint moves faster than
-    STILL_SPEED_MPS."""
-    speed = np.linalg.norm(np.diff(joints, axis=0), axis=2).max(axis=1) * fps
-    return bool(np.median(speed) < STILL_SPEED_MPS)
 
 
 if __name__ == "__main__":

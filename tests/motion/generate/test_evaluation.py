@@ -6,7 +6,7 @@ import numpy as np
 import pytest
 
 from e2h.motion.generate.evaluation import TABLE_COLUMNS, markdown, write_table
-from e2h.motion.generate.metrics import fid, keyword_matched_weights, r_precision
+from e2h.motion.generate.metrics import fid, frozen_share, keyword_matched_weights, r_precision
 
 
 def test_metrics_behave():
@@ -54,3 +54,16 @@ def test_table_writes_absent_and_nan_values_as_empty_cells(tmp_path):
     assert generated["mpjpe_cm"] == "12.5" and generated["fid"] == ""
     assert out.with_suffix(".md").read_text() == markdown(rows) + "\n"
     assert markdown(rows).splitlines()[2].startswith("| real (held-out library) | 4 | ")
+
+
+def test_a_held_pose_is_frozen_and_a_moving_clip_is_not():
+    t = np.arange(60)[:, None, None] / 30.0
+    moving = np.zeros((60, 13, 3)) + np.sin(2 * np.pi * t) * 0.2       # up to 1.3 m/s
+    held = np.zeros((60, 13, 3)) + 0.001 * np.sin(2 * np.pi * t)       # below 0.15 m/s
+    # one pose held for 40 of 60 frames after a 20-frame movement: frozen; 20 of 60: not
+    mostly_held = np.concatenate([moving[:20], np.repeat(moving[19:20], 40, axis=0)])
+    rarely_held = np.concatenate([moving[:40], np.repeat(moving[39:40], 20, axis=0)])
+    assert frozen_share([held], 30.0) == 1.0 and frozen_share([moving], 30.0) == 0.0
+    assert frozen_share([mostly_held, rarely_held], 30.0) == 0.5
+    assert np.isnan(frozen_share([], 30.0))
+    assert "frozen_share" in TABLE_COLUMNS

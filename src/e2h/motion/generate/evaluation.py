@@ -8,8 +8,10 @@ root-relative, cm), the generated clips, and, when given, the robot clips of the
 the generated clips (keypoints by forward kinematics). Per set: R-precision top 1–3, FID to the
 real set (``fid``: the set's clips weighted to the real set's keyword mix, as the text-to-motion
 protocol's one generated motion per test description has it; ``fid_unmatched``: unweighted),
-diversity, multimodality and the judge's top-1 accuracy (:mod:`e2h.motion.generate.metrics`,
-each set from a fresh generator of the config seed).
+diversity, multimodality, the judge's top-1 accuracy (:mod:`e2h.motion.generate.metrics`,
+each set from a fresh generator of the config seed) and the share of frozen clips (one pose
+held for at least half the clip, :func:`~e2h.motion.generate.metrics.frozen_share`: a judge
+may name such a clip as its keyword).
 
 Outputs: ``generation_eval.tsv`` (:data:`TABLE_COLUMNS`, one row per set), the same as markdown
 (``.md``) and a ``.json`` with the rows, the judge's per-keyword accuracy per set, the mean
@@ -35,12 +37,14 @@ from e2h.motion.generate.features import mpjpe
 from e2h.motion.generate.metrics import (
     diversity,
     fid,
+    frozen_share,
     keyword_matched_weights,
     multimodality,
     r_precision,
     top1_accuracy,
 )
 from e2h.motion.judge import Judge, load_robot_points
+from e2h.motion.judge.features import FPS
 from e2h.motion.retarget import clip_metrics
 from e2h.motion.settings import FeaturesSettings
 from e2h.robot.clip import RobotClip
@@ -49,8 +53,8 @@ from e2h.robot.model import RobotModel
 log = logging.getLogger(__name__)
 
 TABLE_COLUMNS = ("set", "n_clips", "r_precision_top1", "r_precision_top2", "r_precision_top3",
-                 "fid", "fid_unmatched", "diversity", "multimodality", "judge_top1", "mpjpe_cm",
-                 "mpjpe_root_relative_cm")
+                 "fid", "fid_unmatched", "diversity", "multimodality", "judge_top1",
+                 "frozen_share", "mpjpe_cm", "mpjpe_root_relative_cm")
 # The columns the HTML reports show (the rest stay in the TSV; all of them fit 1280 px).
 REPORT_COLUMNS = ("set", "n_clips", "r_precision_top1", "r_precision_top3", "fid", "diversity",
                   "multimodality", "judge_top1", "mpjpe_root_relative_cm")
@@ -142,20 +146,24 @@ def evaluate_generation(training_set: Path, tokenizer_path: Path, judge_path: Pa
         # the real set's FID is the floor: training clips vs held-out clips
         "real (held-out library)": set_metrics(judge, real_emb, real_probs, real_labels,
                                                real_emb, real_labels, seed)
-        | fids(real_emb, real_labels, train_emb, train_labels),
+        | fids(real_emb, real_labels, train_emb, train_labels)
+        | {"frozen_share": frozen_share([c.joints for c in real], FPS)},
         "VQ reconstruction": set_metrics(judge, rec_emb, rec_probs, real_labels, real_emb,
                                          real_labels, seed)
-        | {"mpjpe_cm": 100 * float(np.mean([mpjpe(a, b) for a, b in pairs])),
+        | {"frozen_share": frozen_share([b for _, b in pairs], FPS),
+           "mpjpe_cm": 100 * float(np.mean([mpjpe(a, b) for a, b in pairs])),
            "mpjpe_root_relative_cm": 100 * float(np.mean([mpjpe(a, b, root_relative=True)
                                                           for a, b in pairs]))},
         "generated": set_metrics(judge, gen_emb, gen_probs, gen_labels, real_emb, real_labels,
-                                 seed),
+                                 seed)
+        | {"frozen_share": frozen_share([c.joints for c in gen_clips], FPS)},
     }
     recorded = np.array([c.recorded for c in real])
     if recorded.any() and not recorded.all():   # the motion-capture part of the real set
         rows["recorded (held-out library)"] = set_metrics(
             judge, real_emb[recorded], real_probs[recorded], real_labels[recorded], real_emb,
-            real_labels, seed)
+            real_labels, seed) | {"frozen_share": frozen_share(
+                [c.joints for c, r in zip(real, recorded, strict=True) if r], FPS)}
     extra: dict[str, Any] = {"judge_per_keyword": {
         "real": per_keyword(real_labels, real_probs, judge.keywords),
         "generated": per_keyword(gen_labels, gen_probs, judge.keywords)}}
@@ -165,7 +173,8 @@ def evaluate_generation(training_set: Path, tokenizer_path: Path, judge_path: Pa
         clips = [load_robot_points(p, judge.names, robot) for p in paths]
         emb, probs = judge_all(judge, [c.points for c in clips])
         labels = keyword_labels(judge, [c.keyword for c in clips], name)
-        rows[name] = set_metrics(judge, emb, probs, labels, real_emb, real_labels, seed)
+        rows[name] = set_metrics(judge, emb, probs, labels, real_emb, real_labels, seed) | {
+            "frozen_share": frozen_share([c.points for c in clips], FPS)}
         extra["judge_per_keyword"][name.replace(" ", "_")] = per_keyword(labels, probs,
                                                                          judge.keywords)
     for name, paths in (("retarget_generated", robot_generated),

@@ -96,3 +96,21 @@ def multimodality(embeddings: np.ndarray, labels: np.ndarray, rng: np.random.Gen
 
 def top1_accuracy(probs: np.ndarray, labels: np.ndarray) -> float:
     return float((probs.argmax(1) == labels).mean())
+
+
+STILL_SPEED_MPS = 0.15   # a frame is still when no joint moves faster than this
+
+
+def still_frames(points: np.ndarray, fps: float) -> np.ndarray:
+    """(T - 1,) bool: the frame steps of keypoints (T, J, 3) m in which no joint moves faster
+    than :data:`STILL_SPEED_MPS`."""
+    return np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) * fps < STILL_SPEED_MPS
+
+
+def frozen_share(clips: Sequence[np.ndarray], fps: float) -> float:
+    """The share of clips (each (T, J, 3) m) that are frozen: still (:func:`still_frames`) in at
+    least half their frame steps, one pose held. A judge may still name such a clip as its
+    keyword (a held dance pose judged dancing), so the table reports it beside judge top-1."""
+    if not clips:
+        return float("nan")
+    return float(np.mean([np.median(~still_frames(c, fps)) < 0.5 for c in clips]))

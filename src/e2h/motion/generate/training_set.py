@@ -25,6 +25,7 @@ import numpy as np
 
 from e2h.formats.skeleton import forward_kinematics
 from e2h.motion.dataset import Clip, library_clip, save_training_set, split_library
+from e2h.motion.generate.metrics import still_frames
 from e2h.motion.generate.seeds import SEED_STREAM
 from e2h.motion.settings import FeaturesSettings
 from e2h.synth.motion import FPS, GENERATORS, Variation, make_clip
@@ -61,15 +62,11 @@ def segments(clip: Clip, max_frames: int) -> list[Clip]:
             for k, (a, b) in enumerate(zip(bounds[:-1], bounds[1:], strict=True))]
 
 
-STILL_SPEED_MPS = 0.15   # a frame is still when no joint moves faster than this
-
-
 def trim_still_ends(clip: Clip, max_frames: int) -> Clip:
     """The clip with at most ``max_frames`` still frames left at each end (a frame is still when
-    no joint moves faster than :data:`STILL_SPEED_MPS`); a clip that is still throughout keeps
-    its first ``2 · max_frames + 1`` frames."""
-    speed = np.linalg.norm(np.diff(clip.joints, axis=0), axis=2).max(axis=1) * FPS
-    moving = np.flatnonzero(speed >= STILL_SPEED_MPS)
+    no joint moves faster than :data:`~e2h.motion.generate.metrics.STILL_SPEED_MPS`); a clip
+    that is still throughout keeps its first ``2 · max_frames + 1`` frames."""
+    moving = np.flatnonzero(~still_frames(clip.joints, FPS))
     if len(moving) == 0:
         begin, end = 0, min(len(clip.joints), 2 * max_frames + 1)
     else:
