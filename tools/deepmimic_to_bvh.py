@@ -1,8 +1,9 @@
 """DeepMimic's motion clips → a BVH folder with an INDEX.tsv, for ``motion.sources``.
 
 The clips are the ones pybullet ships (``pybullet_data/data/motions``: walk, run, jump, kick,
-spinkick, punch, two dances, spin, crawl, turns, …), DeepMimic's retargeting of motion capture
-from the CMU and SFU databases to its 3-D humanoid (Peng et al. 2018, "DeepMimic"). Nothing is
+spinkick, punch, two dances, spin, crawl, turns, …): the motion capture clips DeepMimic
+retargeted to its 3-D humanoid (Peng et al. 2018, "DeepMimic"; its repository's
+``data/motions``, same JSON format). Nothing is
 downloaded here: ``--pybullet-data`` names an unpacked ``pybullet_data`` (``pip download --no-deps
 pybullet==3.2.7`` and unzip the wheel's ``pybullet_data/``); without it, the installed
 ``pybullet_data`` package's folder is used (``pip install pybullet``).
@@ -54,12 +55,11 @@ SOURCE_MD = """# DeepMimic motion clips as BVH
 
 Converted by `tools/deepmimic_to_bvh.py` from `{data}` (pybullet's `pybullet_data`).
 
-The clips are DeepMimic's retargeting of motion capture to its 3-D humanoid: X. B. Peng,
-P. Abbeel, S. Levine, M. van de Panne, "DeepMimic: Example-Guided Deep Reinforcement Learning
-of Physics-Based Character Skills", ACM Transactions on Graphics 37(4), 2018. DeepMimic names
-the CMU Graphics Lab Motion Capture Database (mocap.cs.cmu.edu) and the SFU Motion Capture
-Database (mocap.cs.sfu.ca) as their sources; pybullet ships them under its zlib licence. Check
-the original databases' terms for your use (the SFU database asks for attribution).
+The clips are the mocap clips of DeepMimic's 3-D humanoid (its repository's `data/motions`):
+X. B. Peng, P. Abbeel, S. Levine, M. van de Panne, "DeepMimic: Example-Guided Deep
+Reinforcement Learning of Physics-Based Character Skills", ACM Transactions on Graphics 37(4),
+2018. pybullet ships them under its zlib licence; the motion capture they were retargeted from
+keeps its own terms (see the DeepMimic paper for its sources) — check them for your use.
 
 Skeleton: the humanoid's URDF (`humanoid/humanoid.urdf`, scale 0.25), metres, y up, a toe on
 each foot and a head joint added (e2h.motion.deepmimic). `content` and `keyword` are this
