@@ -11,7 +11,7 @@ results/motion/model or the release in resources/motion):
 Generates the clips of the 6-word subset (or --keywords) with the preset's sampling settings and
 the given seed (pick one other than the run's, for samples the DAG never drew), and prints one
 JSON line: per keyword the accepted share, the judge's three commonest verdicts, and how many
-clips are frozen (``e2h.motion.generate.metrics.frozen_share``: in at least half the frames no
+clips are frozen (``e2h.motion.generate.metrics.is_frozen``: in at least half the frames no
 joint moves faster than 0.15 m/s: one pose held, which a judge may still accept) and how many
 of those were accepted.
 """
@@ -32,7 +32,7 @@ from e2h.config import deep_merge, load_config  # noqa: E402
 from e2h.formats.motion_clip import load_clip  # noqa: E402
 from e2h.formats.skeleton import JOINT_INDEX  # noqa: E402
 from e2h.motion.generate.evaluation import judge_all  # noqa: E402
-from e2h.motion.generate.metrics import frozen_share  # noqa: E402
+from e2h.motion.generate.metrics import is_frozen  # noqa: E402
 from e2h.motion.generate.sampling import generate_files  # noqa: E402
 from e2h.motion.judge import Judge  # noqa: E402
 from e2h.motion.settings import GenerateSettings  # noqa: E402
@@ -62,7 +62,7 @@ def main() -> None:
         clips = [load_clip(p) for p in sorted(args.out_dir.glob(f"{keyword}_*.npz"))]
         _, probs = judge_all(judge, [c.joints[:, joints] for c in clips])
         verdicts = [judge.keywords[i] for i in probs.argmax(axis=1)]
-        frozen = [frozen_share([c.joints], c.fps) == 1.0 for c in clips]
+        frozen = [is_frozen(c.joints, c.fps) for c in clips]
         result[keyword] = {
             "accepted": round(verdicts.count(keyword) / len(verdicts), 3),
             "n": len(verdicts),

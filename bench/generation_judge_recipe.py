@@ -46,8 +46,8 @@ from e2h.formats.skeleton import JOINT_INDEX, mirror_points  # noqa: E402
 from e2h.motion.dataset import generator_clips, training_keywords  # noqa: E402
 from e2h.motion.generate.training_set import training_clips  # noqa: E402
 from e2h.motion.judge.features import judge_features, judge_joint_names  # noqa: E402
-from e2h.motion.judge.model import JudgeSizes, JudgeTraining  # noqa: E402
-from e2h.motion.judge.training import train_judge  # noqa: E402
+from e2h.motion.judge.model import Judge, JudgeSizes, JudgeTraining  # noqa: E402
+from e2h.motion.judge.training import train_judge_ensemble  # noqa: E402
 from e2h.motion.settings import FeaturesSettings, JudgeSettings  # noqa: E402
 from e2h.motion.sources import generation_keywords, motion_clips  # noqa: E402
 from e2h.paths import WorkflowPaths  # noqa: E402
@@ -101,19 +101,17 @@ def main() -> None:
         n_features = judge_features(data[0][0][:3], names).shape[1]
         sizes = JudgeSizes.from_settings(settings, n_features, len(words))
         start = time.process_time()
-        # member i trains with seed + i, so member 0 is the single judge of the same variant
-        probs = []
-        for member in range(members):
-            judge, _ = train_judge(data, names, words, sizes,
-                                   JudgeTraining.from_settings(settings, **fixed), seed + member)
-            probs.append(np.stack([judge.judge(points)[1] for points, _ in val_points]))
+        judge, _ = train_judge_ensemble(data, names, words, sizes,
+                                        JudgeTraining.from_settings(settings, **fixed), seed,
+                                        members)
         cpu = time.process_time() - start
         label = json.dumps(variant | fixed | {"judge_synthetic": synthetic})
-        scored = [("single", probs[0])]
-        if members > 1:
-            scored.append((f"ensemble of {members}", np.mean(probs, axis=0)))
-        for what, p in scored:
-            report(f"{label} {what}", cpu, p, val_points, words, unrecorded)
+        single = Judge(judge.members[:1], judge.names, judge.keywords)   # member 0 alone
+        scored = [("single", single)] + ([(f"ensemble of {members}", judge)]
+                                         if members > 1 else [])
+        for what, scorer in scored:
+            probs = np.stack([scorer.judge(points)[1] for points, _ in val_points])
+            report(f"{label} {what}", cpu, probs, val_points, words, unrecorded)
 
 
 def report(label: str, cpu: float, probs: np.ndarray, val_points: list, words: list[str],

@@ -43,6 +43,7 @@ BVH_JOINTS: tuple[tuple[str, str | None], ...] = (
     ("right_ankle", "right_knee"), ("right_toe", "right_ankle"), ("left_hip", "root"),
     ("left_knee", "left_hip"), ("left_ankle", "left_knee"), ("left_toe", "left_ankle"),
 )
+ADDED_JOINTS = ("head", "right_toe", "left_toe")   # not in the URDF: from its collision shapes
 ROTATION_CHANNELS = ["Zrotation", "Yrotation", "Xrotation"]
 TOE_FRACTION = 0.75
 
@@ -99,13 +100,17 @@ def read_humanoid_urdf(path: Path | str) -> DeepMimicBody:
 
     offsets = {}
     for name, parent in BVH_JOINTS:
-        if name in ("head", "right_toe", "left_toe"):
+        if name in ADDED_JOINTS:
             continue
         if name not in origins:
             raise E2HInputError(path, f"joint {name}", "missing (not DeepMimic's humanoid?)")
         offsets[name] = origins[name] * URDF_SCALE if parent else np.zeros(3)
     head_centre, sphere = collision("neck", "sphere")
-    radius = float(sphere.get("radius", "nan"))
+    try:
+        radius = float(sphere.get("radius", ""))
+    except ValueError:
+        raise E2HInputError(path, "link neck collision sphere radius",
+                            f"not a number: {sphere.get('radius')!r}") from None
     offsets["head"] = head_centre * URDF_SCALE
     end_sites = {"head": np.array([0.0, radius, 0.0]) * URDF_SCALE}
     for side in ("right", "left"):

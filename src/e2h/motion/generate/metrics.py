@@ -107,10 +107,16 @@ def still_frames(points: np.ndarray, fps: float) -> np.ndarray:
     return np.linalg.norm(np.diff(points, axis=0), axis=2).max(axis=1) * fps < STILL_SPEED_MPS
 
 
+def is_frozen(points: np.ndarray, fps: float) -> bool:
+    """Whether keypoints (T, J, 3) m hold one pose: still (:func:`still_frames`) in more than
+    half their frame steps. A judge may still name such a clip as its keyword (a held dance
+    pose judged dancing)."""
+    return bool(still_frames(points, fps).mean() > 0.5)
+
+
 def frozen_share(clips: Sequence[np.ndarray], fps: float) -> float:
-    """The share of clips (each (T, J, 3) m) that are frozen: still (:func:`still_frames`) in at
-    least half their frame steps, one pose held. A judge may still name such a clip as its
-    keyword (a held dance pose judged dancing), so the table reports it beside judge top-1."""
+    """The share of clips (each (T, J, 3) m) that are frozen (:func:`is_frozen`); NaN for
+    none. The generation table reports it beside judge top-1."""
     if not clips:
         return float("nan")
-    return float(np.mean([np.median(~still_frames(c, fps)) < 0.5 for c in clips]))
+    return float(np.mean([is_frozen(c, fps) for c in clips]))

@@ -123,15 +123,30 @@ def train_judge(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
     return Judge((model,), tuple(names), tuple(keywords)), history
 
 
+def train_judge_ensemble(clips: Sequence[tuple[np.ndarray, str]], names: Sequence[str],
+                         keywords: Sequence[str], sizes: JudgeSizes, training: JudgeTraining,
+                         seed: int, members: int
+                         ) -> tuple[Judge, list[dict[str, list[float]]]]:
+    """:func:`train_judge` ``members`` times, with seeds ``seed``, ``seed + 1``, …, as one
+    judge (member 0 is the single judge of the same settings); returns it and each member's
+    history."""
+    trained, histories = [], []
+    for member in range(int(members)):
+        judge, history = train_judge(clips, names, keywords, sizes, training, seed + member,
+                                     progress_logger(f"judge member {member}"))
+        trained.extend(judge.members)
+        histories.append(history)
+    return Judge(tuple(trained), tuple(names), tuple(keywords)), histories
+
+
 def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Sequence[str],
                       settings: JudgeSettings, seed: int, out: Path, summary_path: Path
                       ) -> TrainedModel:
     """Train the judge on a training-set file and write the model file ``out`` and its summary
     json (sizes, training, seconds, clips, joints, keywords, final losses).
 
-    With ``settings.ensemble`` N > 1 it trains N members with seeds ``seed``, ``seed + 1``, …
-    (member 0 is the single judge of the same settings); the history and ``final`` are member
-    0's, ``member_final`` every member's.
+    With ``settings.ensemble`` N > 1 it trains N members (:func:`train_judge_ensemble`); the
+    history and ``final`` are member 0's, ``member_final`` every member's.
 
     Args:
         keywords: the generation keywords (the clips' other keywords are appended).
@@ -146,13 +161,8 @@ def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Se
     sizes = JudgeSizes.from_settings(settings, n_features, len(words))
     training = JudgeTraining.from_settings(settings)
     start = time.perf_counter()
-    members, histories = [], []
-    for member in range(int(settings.ensemble)):
-        judge, history = train_judge(data, names, words, sizes, training, seed + member,
-                                     progress_logger(f"judge member {member}"))
-        members.extend(judge.members)
-        histories.append(history)
-    judge = Judge(tuple(members), tuple(names), tuple(words))
+    judge, histories = train_judge_ensemble(data, names, words, sizes, training, seed,
+                                            settings.ensemble)
     seconds = time.perf_counter() - start
     save_torch(out, judge.state(training))
 
@@ -160,7 +170,7 @@ def train_judge_files(training_set: Path, keywords: Sequence[str], keypoints: Se
         return {k: v[-1] for k, v in history.items() if v}
 
     summary = {"sizes": sizes.__dict__, "training": dict(training.__dict__),
-               "ensemble": len(members), "train_seconds": seconds, "n_clips": len(data),
+               "ensemble": len(judge.members), "train_seconds": seconds, "n_clips": len(data),
                "joints": list(names), "keywords": words, "final": final(histories[0]),
                "member_final": [final(h) for h in histories]}
     write_json(summary_path, summary)
